@@ -1,0 +1,91 @@
+# cadre: runtime models (GMoDS + OMACS) for self-reorganizing robot teams.
+cmake_minimum_required(VERSION 3.25)
+project(cadre VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 23)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+option(CADRE_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+set(CADRE_SANITIZER "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+option(CADRE_BUILD_TESTING "Build the tests" ON)
+option(CADRE_BUILD_BENCHMARKS "Build the benchmarks in test/bench" ON)
+option(CADRE_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+
+# --- the one house helper: warnings, sanitizers, cadre:: aliases -----------------------------
+set(CADRE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion
+                   -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual)
+
+function(cadre_apply_flags target)
+  target_compile_options(${target} PRIVATE ${CADRE_WARNINGS})
+  if(CADRE_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(CADRE_SANITIZER)
+    target_compile_options(${target} PRIVATE -fsanitize=${CADRE_SANITIZER} -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=${CADRE_SANITIZER})
+  endif()
+endfunction()
+
+# cadre_add_library(NAME n SRCS ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...]) -> target cadre_n, alias cadre::n
+function(cadre_add_library)
+  cmake_parse_arguments(A "" "NAME" "SRCS;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(cadre_${A_NAME} ${A_SRCS})
+  add_library(cadre::${A_NAME} ALIAS cadre_${A_NAME})
+  target_include_directories(cadre_${A_NAME} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(cadre_${A_NAME} PUBLIC ${A_PUBLIC_DEPS} PRIVATE ${A_PRIVATE_DEPS})
+  cadre_apply_flags(cadre_${A_NAME})
+endfunction()
+
+# cadre_add_executable(NAME n SRCS ... DEPS ...) -> program n, installed
+function(cadre_add_executable)
+  cmake_parse_arguments(A "" "NAME" "SRCS;DEPS" ${ARGN})
+  add_executable(${A_NAME} ${A_SRCS})
+  target_link_libraries(${A_NAME} PRIVATE ${A_DEPS})
+  cadre_apply_flags(${A_NAME})
+  install(TARGETS ${A_NAME} RUNTIME DESTINATION bin)
+endfunction()
+
+# cadre_add_test(NAME n SRCS ... DEPS ... LABELS ... [TIMEOUT s]) -> GoogleTest binary under CTest
+function(cadre_add_test)
+  cmake_parse_arguments(A "" "NAME;TIMEOUT" "SRCS;DEPS;LABELS" ${ARGN})
+  if(NOT A_TIMEOUT)
+    set(A_TIMEOUT 120)
+  endif()
+  add_executable(${A_NAME} ${A_SRCS})
+  target_link_libraries(${A_NAME} PRIVATE ${A_DEPS} GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${A_NAME} PRIVATE CADRE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  cadre_apply_flags(${A_NAME})
+  gtest_discover_tests(${A_NAME} PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT}
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# --- third-party packages (all Debian 12) ----------------------------------------------------
+find_package(fmt REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LEMON REQUIRED IMPORTED_TARGET lemon)
+find_library(GLPK_LIBRARY glpk REQUIRED)
+find_path(GLPK_INCLUDE_DIR glpk.h REQUIRED)
+add_library(cadre_glpk INTERFACE)
+target_link_libraries(cadre_glpk INTERFACE ${GLPK_LIBRARY})
+target_include_directories(cadre_glpk SYSTEM INTERFACE ${GLPK_INCLUDE_DIR})
+add_library(cadre::glpk ALIAS cadre_glpk)
+
+if(CADRE_BUILD_TESTING)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+# --- components, in dependency order ---------------------------------------------------------
+add_subdirectory(services)
+if(CADRE_BUILD_TESTING OR CADRE_BUILD_BENCHMARKS OR CADRE_BUILD_FUZZERS)
+  add_subdirectory(test)
+endif()

@@ -1,0 +1,1 @@
+# cadre-plan and cadre-reorgd

@@ -1,0 +1,3 @@
+# Benchmarks: Google Benchmark binaries, never run as pass/fail tests.
+find_package(benchmark REQUIRED)
+include(${CMAKE_CURRENT_SOURCE_DIR}/reorg_bench.cmake OPTIONAL)

@@ -1,0 +1,2 @@
+# libFuzzer targets (configure with CC=clang-14 CXX=clang++-14 -DCADRE_BUILD_FUZZERS=ON).
+include(${CMAKE_CURRENT_SOURCE_DIR}/config_fuzz.cmake OPTIONAL)

@@ -1,0 +1,9 @@
+# Unit tier: pure, milliseconds. Label `unit`.
+cadre_add_test(NAME goal_model_test
+  SRCS goal_model_test.cpp goal_tree_test.cpp organization_test.cpp
+  DEPS cadre::reorg_core cadre::testing LABELS unit)
+
+# Each fragment belongs to one component's tests.
+include(${CMAKE_CURRENT_SOURCE_DIR}/reorganizer_tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/config_tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/plan_tests.cmake OPTIONAL)
