@@ -1,5 +1,4 @@
 add_subdirectory(core)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/config/CMakeLists.txt)
-  add_subdirectory(config)
-endif()
+add_subdirectory(config)
+add_subdirectory(plan)
 add_subdirectory(app)

@@ -7,3 +7,5 @@ cadre_add_test(NAME goal_model_test
 include(${CMAKE_CURRENT_SOURCE_DIR}/reorganizer_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/config_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/plan_tests.cmake OPTIONAL)
+
+cadre_add_test(NAME control_test SRCS control_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)

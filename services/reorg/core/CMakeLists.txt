@@ -6,6 +6,7 @@ cadre_add_library(NAME reorg_core
     src/validate.cpp
     src/goal_tree.cpp
     src/organization.cpp
+    src/control.cpp
     src/reorganizer.cpp
     src/reorganizer_flow.cpp
     src/reorganizer_mip.cpp

@@ -1,0 +1,120 @@
+// The Control Component (OBAA): Goal Reasoning (GoalTree), the Organization Model (agents,
+// assignments), the Reorganization Algorithm (reorganize) and Organizational Reasoning, which
+// decides when to reorganize and how (partial or full), stepped from outside.
+//
+//   ControlComponent cc{org};                        // org: a validated Organization
+//   cc.add_agent(agent);                             // before or after start()
+//   StepReport r = *cc.start();                      // initial trigger + first assignment
+//   r = *cc.apply(Input{GoalAchieved{GoalId{4}}});   // every later change is one input
+//   for (const Assignment& a : cc.assignments()) ...
+//
+// Organizational reasoning (when to reorganize; tested in control_test.cpp):
+//  - goals enter Active, an agent joins, is lost, decommissioned or readmitted, a policy
+//    changes (pin, forbid), or goals are still unassigned: reorganize with the organization's
+//    `on_change` mode (partial by default: only new and orphaned goals move);
+//  - goals leave Active: their assignments are withdrawn;
+//  - a possesses change: assignments whose potential became 0, or fell below
+//    degrade_threshold x what it was when assigned, are orphaned and placed again;
+//  - a goal that no live agent can pursue is reported (behavioural policy `unassignable`,
+//    e.g. escalate to the operator) and retried at every later reorganization.
+//
+// Determinism: the same inputs in the same order give the same trees, ids and assignments on
+// every replica. Errors leave the state unchanged. Thread-safety: none; one owner steps it.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "cadre/common/error.hpp"
+#include "cadre/reorg/goal_tree.hpp"
+#include "cadre/reorg/organization.hpp"
+#include "cadre/reorg/reorganizer.hpp"
+
+namespace cadre::reorg {
+
+struct GoalAchieved { GoalId goal; };
+struct GoalFailed { GoalId goal; };
+struct AgentJoined { Agent agent; };            // a new agent, or a lost one coming back
+struct AgentLost { AgentId agent; };            // liveliness lost, turned off
+struct PossessesChanged { AgentId agent; CapabilityId capability; double value = 0.0; };
+// Control by model manipulation (the operator's commands):
+struct Decommission { AgentId agent; };         // take out of the organization until readmitted
+struct Readmit { AgentId agent; };
+struct PinGoal { GoalId goal; AgentId agent; };  // this goal instance only to this agent
+struct UnpinGoal { GoalId goal; };
+struct ForbidRole { RoleId role; AgentId agent; };
+struct AllowRole { RoleId role; AgentId agent; };
+struct Reorganize { ReorgMode mode = ReorgMode::kFull; };  // explicit request
+
+using Input = std::variant<AppEvent, GoalAchieved, GoalFailed, AgentJoined, AgentLost, PossessesChanged,
+                           Decommission, Readmit, PinGoal, UnpinGoal, ForbidRole, AllowRole, Reorganize>;
+
+[[nodiscard]] std::string describe(const Input& in);
+
+// What a behavioural policy asks the surrounding program to do.
+struct Notice {
+  std::string on;      // "unassignable", "agent_lost", "reorganized", or an event class
+  std::string action;  // "escalate" or "log"
+  std::string text;
+};
+
+struct StepReport {
+  ActiveChanges goals;                 // changes to the Active set
+  bool reorganized = false;
+  ReorgMode mode = ReorgMode::kPartial;
+  std::vector<Assignment> added;       // new or changed assignments, in goal order
+  std::vector<Assignment> withdrawn;   // assignments that ended, in goal order
+  std::vector<GoalId> unassignable;    // active leaves with no assignment now
+  std::vector<Notice> notices;
+  Score oaf = 0;
+};
+
+struct AgentRecord {
+  Agent agent;
+  bool live = true;
+  bool decommissioned = false;
+  [[nodiscard]] bool available() const { return live && !decommissioned; }
+};
+
+class ControlComponent {
+ public:
+  explicit ControlComponent(Organization org);
+  ControlComponent(const ControlComponent&) = delete;
+  ControlComponent& operator=(const ControlComponent&) = delete;
+  ControlComponent(ControlComponent&&) = default;
+  ControlComponent& operator=(ControlComponent&&) = default;
+  ~ControlComponent() = default;
+
+  // Before start(): agents of the team. Fails on a duplicate id or unknown agent type.
+  [[nodiscard]] Result<void> add_agent(Agent agent);
+  [[nodiscard]] Result<StepReport> start();
+  [[nodiscard]] Result<StepReport> apply(const Input& input);
+
+  [[nodiscard]] const Organization& organization() const { return *org_; }
+  [[nodiscard]] const GoalTree& goals() const { return *tree_; }
+  [[nodiscard]] const std::map<AgentId, AgentRecord>& agents() const { return agents_; }
+  [[nodiscard]] const std::vector<Assignment>& assignments() const { return assignments_; }
+  [[nodiscard]] std::vector<GoalId> unassignable() const;
+  [[nodiscard]] Score oaf() const;
+  [[nodiscard]] bool started() const { return tree_->started(); }
+
+ private:
+  struct Plan;  // what one input asks for
+  [[nodiscard]] Result<Plan> plan(const Input& input);
+  [[nodiscard]] Result<StepReport> run(Plan plan);
+  [[nodiscard]] std::vector<Agent> available_agents() const;
+  [[nodiscard]] std::vector<GoalToAssign> active_goals() const;
+  void notify(StepReport& report, const std::string& on, const std::string& text) const;
+
+  std::unique_ptr<Organization> org_;  // stable address: the tree refers to org_->goals
+  std::unique_ptr<GoalTree> tree_;
+  std::map<AgentId, AgentRecord> agents_;
+  std::vector<Assignment> assignments_;                // in goal order
+  std::map<GoalId, Score> potential_when_assigned_;    // for degrade_threshold
+  std::map<GoalId, AgentId> goal_pins_;                // operator pins of single instances
+};
+
+}  // namespace cadre::reorg
