@@ -1,2 +1,5 @@
 add_subdirectory(common)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds/CMakeLists.txt)
+  add_subdirectory(dds)
+endif()
 add_subdirectory(reorg)

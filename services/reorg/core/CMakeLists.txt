@@ -7,9 +7,10 @@ cadre_add_library(NAME reorg_core
     src/goal_tree.cpp
     src/organization.cpp
     src/control.cpp
+    src/codec.cpp
     src/reorganizer.cpp
     src/reorganizer_flow.cpp
     src/reorganizer_mip.cpp
     src/reorganizer_exhaustive.cpp
-  PUBLIC_DEPS cadre::common
+  PUBLIC_DEPS cadre::common nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::LEMON cadre::glpk)

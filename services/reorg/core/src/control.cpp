@@ -345,4 +345,42 @@ Result<StepReport> ControlComponent::run(Plan plan) {
   return report;
 }
 
+ControlState ControlComponent::state() const {
+  ControlState s;
+  for (const auto& [id, g] : tree_->instances()) s.goals.push_back(g);
+  s.next_goal_id = tree_->next_id();
+  for (const auto& [id, rec] : agents_) s.agents.push_back(rec);
+  s.assignments = assignments_;
+  s.potential_when_assigned = potential_when_assigned_;
+  s.goal_pins = goal_pins_;
+  s.pins = org_->policies.assignment.pins;
+  s.role_restrictions = org_->policies.assignment.role_restrictions;
+  return s;
+}
+
+Result<ControlComponent> ControlComponent::restore(Organization org, ControlState s) {
+  org.policies.assignment.pins = std::move(s.pins);
+  org.policies.assignment.role_restrictions = std::move(s.role_restrictions);
+  ControlComponent cc{std::move(org)};
+  auto tree = GoalTree::restore(cc.org_->goals, std::move(s.goals), s.next_goal_id);
+  if (!tree) return std::unexpected(tree.error());
+  cc.tree_ = std::make_unique<GoalTree>(std::move(*tree));
+  for (auto& rec : s.agents) {
+    const AgentId id = rec.agent.id;
+    if (!cc.agents_.emplace(id, std::move(rec)).second) {
+      return fail(ErrorCode::kInvalidInput, "restore: agent '{}' appears twice", id);
+    }
+  }
+  for (const auto& a : s.assignments) {
+    if (!cc.agents_.contains(a.agent) || cc.tree_->find(a.goal) == nullptr) {
+      return fail(ErrorCode::kInvalidInput, "restore: assignment of goal {} to '{}' names an unknown goal or agent",
+                  a.goal, a.agent);
+    }
+  }
+  cc.assignments_ = std::move(s.assignments);
+  cc.potential_when_assigned_ = std::move(s.potential_when_assigned);
+  cc.goal_pins_ = std::move(s.goal_pins);
+  return cc;
+}
+
 }  // namespace cadre::reorg

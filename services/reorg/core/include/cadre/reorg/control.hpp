@@ -79,6 +79,19 @@ struct AgentRecord {
   [[nodiscard]] bool available() const { return live && !decommissioned; }
 };
 
+// Everything a ControlComponent knows beyond its organization file: what a journal stores and
+// what a replica sends a peer that resynchronizes.
+struct ControlState {
+  std::vector<GoalInstance> goals;  // in id order
+  GoalId next_goal_id;
+  std::vector<AgentRecord> agents;  // in id order
+  std::vector<Assignment> assignments;
+  std::map<GoalId, Score> potential_when_assigned;
+  std::map<GoalId, AgentId> goal_pins;
+  std::vector<GoalPin> pins;                    // the policies as commands changed them
+  std::vector<RoleRestriction> role_restrictions;
+};
+
 class ControlComponent {
  public:
   explicit ControlComponent(Organization org);
@@ -100,6 +113,10 @@ class ControlComponent {
   [[nodiscard]] std::vector<GoalId> unassignable() const;
   [[nodiscard]] Score oaf() const;
   [[nodiscard]] bool started() const { return tree_->started(); }
+
+  [[nodiscard]] ControlState state() const;
+  // Rebuilds a component from a state taken from one with the same organization file.
+  [[nodiscard]] static Result<ControlComponent> restore(Organization org, ControlState state);
 
  private:
   struct Plan;  // what one input asks for
