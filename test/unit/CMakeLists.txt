@@ -10,3 +10,4 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/plan_tests.cmake OPTIONAL)
 
 cadre_add_test(NAME control_test SRCS control_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
 cadre_add_test(NAME codec_test SRCS codec_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
+cadre_add_test(NAME replica_test SRCS replica_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)

@@ -8,6 +8,7 @@ cadre_add_library(NAME reorg_core
     src/organization.cpp
     src/control.cpp
     src/codec.cpp
+    src/replica.cpp
     src/reorganizer.cpp
     src/reorganizer_flow.cpp
     src/reorganizer_mip.cpp

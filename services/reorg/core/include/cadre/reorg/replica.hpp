@@ -1,0 +1,118 @@
+// One replica of the reorganization service, as deterministic steps: exactly-once intake of
+// inputs, the ordered log that backups replay, and the election rule.
+//
+//   ReplicaLog log{ControlComponent{org}};             // + agents, then log.start()
+//   IntakeResult r = log.submit({"bridge/p1", 7, input}, epoch);   // primary: new input
+//   for (const LogEntry& e : r.logged) publish(e);                 // backups: log.replay(e)
+//   ElectionDecision d = decide(self, peers, grace_elapsed);
+//
+// Exactly once: each sender numbers its inputs 1, 2, 3, ...; an input is applied when its
+// number is the sender's watermark + 1. Lower numbers are duplicates (acknowledged again,
+// not applied); higher ones wait in a bounded buffer until the gap is filled. An input that the
+// organization rejects still advances the watermark (with its reason), so a sender never
+// resends it forever. Every applied or rejected input becomes the next LogEntry; backups that
+// replay the same entries hold the same state (the Control Component is deterministic).
+//
+// Election (decide): a primary that sees another live primary with a higher (epoch,
+// strength, id) steps down; a backup that sees no live primary, once the grace period after
+// losing it has passed, takes over when it is the best live candidate by (log index,
+// strength, id), with an epoch above every epoch it has seen. So the replica with the longest
+// log wins and no acknowledged input is lost.
+// Thread-safety: none; one owner steps it.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cadre/reorg/control.hpp"
+
+namespace cadre::reorg {
+
+struct Envelope {
+  std::string source;     // the sender: "bridge/patroller-1", "console/op", "reorgd/r1"
+  std::uint64_t seq = 0;  // 1, 2, 3, ... per sender
+  Input input;
+};
+
+struct LogEntry {
+  std::uint64_t index = 0;  // 1, 2, 3, ... across all senders
+  std::uint64_t epoch = 0;  // of the primary that ordered it
+  Envelope envelope;
+};
+
+enum class Intake { kApplied, kRejected, kDuplicate, kBuffered, kRefused };
+[[nodiscard]] std::string_view to_string(Intake i);
+
+struct IntakeResult {
+  Intake what = Intake::kApplied;  // what happened to the submitted envelope
+  std::string reason;              // for kRejected and kRefused
+  std::vector<LogEntry> logged;    // entries this call appended (buffered ones may follow it)
+  std::vector<StepReport> reports; // one per applied entry, same order
+};
+
+class ReplicaLog {
+ public:
+  static constexpr std::size_t kMaxBufferedPerSource = 256;
+  static constexpr std::size_t kMaxSourceLength = 256;
+
+  explicit ReplicaLog(ControlComponent control);
+
+  [[nodiscard]] Result<StepReport> start() { return control_.start(); }
+  // Primary: an envelope from a sender, ordered under `epoch`.
+  [[nodiscard]] IntakeResult submit(const Envelope& e, std::uint64_t epoch);
+  // Backup: the primary's next entry; index must be last_index() + 1 (kConflict otherwise).
+  [[nodiscard]] Result<StepReport> replay(const LogEntry& e);
+
+  [[nodiscard]] std::uint64_t last_index() const { return last_index_; }
+  [[nodiscard]] std::uint64_t watermark(const std::string& source) const;
+  [[nodiscard]] const std::map<std::string, std::uint64_t>& watermarks() const { return watermarks_; }
+  // Why the sender's input number `seq` was rejected, if it was one of the recent rejections.
+  [[nodiscard]] std::optional<std::string> rejection(const std::string& source, std::uint64_t seq) const;
+  [[nodiscard]] const ControlComponent& control() const { return control_; }
+  // The entries after `index` still held in memory (for a backup that lags); empty when older.
+  [[nodiscard]] std::vector<LogEntry> entries_after(std::uint64_t index) const;
+
+  struct Snapshot {
+    ControlState state;
+    std::uint64_t last_index = 0;
+    std::map<std::string, std::uint64_t> watermarks;
+  };
+  [[nodiscard]] Snapshot snapshot() const;
+  [[nodiscard]] static Result<ReplicaLog> restore(const Organization& org, Snapshot s);
+
+ private:
+  StepReport apply_entry(const LogEntry& e, std::string* reason);
+
+  ControlComponent control_;
+  std::uint64_t last_index_ = 0;
+  std::map<std::string, std::uint64_t> watermarks_;
+  std::map<std::string, std::map<std::uint64_t, Envelope>> buffered_;
+  std::map<std::pair<std::string, std::uint64_t>, std::string> rejections_;  // recent, bounded
+  std::deque<LogEntry> tail_;                                                 // recent, bounded
+};
+
+// --- election -------------------------------------------------------------------------------
+struct ReplicaView {
+  std::string id;
+  std::uint64_t epoch = 0;
+  bool primary = false;
+  std::uint64_t last_index = 0;
+  std::int32_t strength = 0;
+  bool alive = true;
+};
+
+struct ElectionDecision {
+  enum class What { kStay, kBecomePrimary, kStepDown };
+  What what = What::kStay;
+  std::uint64_t epoch = 0;  // kBecomePrimary: the new epoch; kStepDown: the winner's
+  std::string leader;       // the primary to follow, when known
+};
+
+[[nodiscard]] ElectionDecision decide(const ReplicaView& self, const std::vector<ReplicaView>& peers,
+                                      bool grace_elapsed);
+
+}  // namespace cadre::reorg
