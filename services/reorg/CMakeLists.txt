@@ -1,4 +1,5 @@
 add_subdirectory(core)
 add_subdirectory(config)
 add_subdirectory(plan)
+add_subdirectory(journal)
 add_subdirectory(app)

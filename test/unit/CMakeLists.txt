@@ -11,3 +11,5 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/plan_tests.cmake OPTIONAL)
 cadre_add_test(NAME control_test SRCS control_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
 cadre_add_test(NAME codec_test SRCS codec_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
 cadre_add_test(NAME replica_test SRCS replica_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
+cadre_add_test(NAME journal_test SRCS journal_test.cpp
+  DEPS cadre::reorg_journal cadre::testing SQLite::SQLite3 LABELS unit)
