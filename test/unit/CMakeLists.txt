@@ -13,3 +13,4 @@ cadre_add_test(NAME codec_test SRCS codec_test.cpp DEPS cadre::reorg_core cadre:
 cadre_add_test(NAME replica_test SRCS replica_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
 cadre_add_test(NAME journal_test SRCS journal_test.cpp
   DEPS cadre::reorg_journal cadre::testing SQLite::SQLite3 LABELS unit)
+cadre_add_test(NAME service_test SRCS service_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)

@@ -10,6 +10,7 @@ cadre_add_library(NAME reorg_core
     src/codec.cpp
     src/replica.cpp
     src/journal.cpp
+    src/service.cpp
     src/reorganizer.cpp
     src/reorganizer_flow.cpp
     src/reorganizer_mip.cpp

@@ -1,0 +1,100 @@
+// ReorgService: what one cadre-reorgd replica does, as deterministic steps with no DDS in sight.
+// The DDS adapter (services/reorg/dds) turns samples and liveliness into a ServiceStep, calls
+// step(), and publishes the ServiceOutput.
+//
+//   ReorgService svc{config, org, std::move(log), journal, recovered_epoch};
+//   ServiceOutput out = *svc.step(ServiceStep{.now_ms = t, .alive = {...}, .agent_states = {...},
+//                                             .envelopes = {...}, .peers = {...}});
+//   publish(out.assignments); dispose(out.withdrawn); send(out.acks); replicate(out.replicate);
+//
+// Primary: turns what the agents announce into inputs (level-triggered: an agent in the model
+// that is not alive is lost, an alive one that the model lacks joins, a changed capability is a
+// possesses change), submits them and the senders' envelopes to the ReplicaLog, writes the new
+// entries to the journal, then acknowledges them and publishes what changed. After taking over
+// it publishes everything under its new epoch.
+// Backup: replays the primary's entries (or installs its snapshot), journals them, and publishes
+// nothing but its status. Election: decide() in replica.hpp, after `grace_ms` without a primary.
+// Nothing is acknowledged before the journal has it (invariant 1 and 5).
+// Thread-safety: none; one owner steps it.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "cadre/reorg/journal.hpp"
+#include "cadre/reorg/replica.hpp"
+
+namespace cadre::reorg {
+
+struct ServiceConfig {
+  std::string replica_id;
+  std::int32_t strength = 0;
+  std::int64_t grace_ms = 1000;  // no primary for this long (or since start) -> elect
+};
+
+struct Ack {
+  std::string source;
+  std::uint64_t watermark = 0;  // every input up to this number is applied (or rejected)
+  std::uint64_t epoch = 0;
+  std::uint64_t rejected_seq = 0;  // the newest rejected input in this batch, 0 if none
+  std::string reason;
+  auto operator<=>(const Ack&) const = default;
+};
+
+struct ServiceStep {
+  std::int64_t now_ms = 0;
+  std::set<AgentId> alive;                  // agents whose liveliness the adapter sees now
+  std::vector<Agent> agent_states;          // latest announced state of (some) alive agents
+  std::vector<Envelope> envelopes;          // events and commands, in arrival order
+  std::vector<ReplicaView> peers;           // the other replicas as last seen (alive flag)
+  std::vector<LogEntry> entries;            // from the primary, for a backup
+  std::optional<ReplicaLog::Snapshot> snapshot;  // from the primary, for a backup that lags
+  std::uint64_t snapshot_epoch = 0;
+};
+
+struct ServiceOutput {
+  bool primary = false;
+  std::uint64_t epoch = 0;
+  bool took_over = false;
+  std::vector<LogEntry> replicate;          // primary: new entries for the backups
+  bool send_snapshot = false;               // primary: a live backup lags beyond the kept tail
+  std::vector<Ack> acks;
+  std::vector<GoalInstance> goals;          // changed goal instances (all after a take-over)
+  std::vector<Assignment> assignments;      // new or changed (all after a take-over)
+  std::vector<GoalId> withdrawn;            // assignments to dispose
+  std::vector<Notice> notices;
+  std::vector<std::string> log;             // one line per rejected or refused input, with why
+};
+
+class ReorgService {
+ public:
+  ReorgService(ServiceConfig config, Organization org, ReplicaLog log, Journal& journal, std::uint64_t epoch);
+
+  [[nodiscard]] Result<ServiceOutput> step(const ServiceStep& in);
+  [[nodiscard]] ReplicaView status() const;
+  [[nodiscard]] const ReplicaLog& log() const { return log_; }
+  [[nodiscard]] bool primary() const { return primary_; }
+  [[nodiscard]] std::uint64_t epoch() const { return epoch_; }
+
+ private:
+  void elect(const ServiceStep& in, ServiceOutput& out);
+  Result<void> as_backup(const ServiceStep& in, ServiceOutput& out);
+  Result<void> as_primary(const ServiceStep& in, ServiceOutput& out);
+  std::vector<Envelope> observe_agents(const ServiceStep& in);
+  void publish_changes(ServiceOutput& out, bool everything);
+
+  ServiceConfig config_;
+  Organization org_;
+  ReplicaLog log_;
+  Journal& journal_;
+  std::uint64_t epoch_ = 0;
+  bool primary_ = false;
+  std::optional<std::int64_t> no_primary_since_;
+  std::map<GoalId, GoalState> published_goals_;
+  std::map<GoalId, Assignment> published_assignments_;
+};
+
+}  // namespace cadre::reorg

@@ -1,0 +1,181 @@
+#include "cadre/reorg/service.hpp"
+
+#include <algorithm>
+
+#include "cadre/reorg/codec.hpp"
+
+namespace cadre::reorg {
+
+ReorgService::ReorgService(ServiceConfig config, Organization org, ReplicaLog log, Journal& journal,
+                           std::uint64_t epoch)
+    : config_(std::move(config)), org_(std::move(org)), log_(std::move(log)), journal_(journal), epoch_(epoch) {}
+
+ReplicaView ReorgService::status() const {
+  return {config_.replica_id, epoch_, primary_, log_.last_index(), config_.strength, true};
+}
+
+void ReorgService::elect(const ServiceStep& in, ServiceOutput& out) {
+  const bool primary_visible = std::any_of(in.peers.begin(), in.peers.end(), [&](const ReplicaView& p) {
+    return p.alive && p.primary && p.id != config_.replica_id;
+  });
+  if (primary_ || primary_visible) {
+    no_primary_since_.reset();
+  } else if (!no_primary_since_) {
+    no_primary_since_ = in.now_ms;
+  }
+  const bool grace_elapsed = no_primary_since_ && in.now_ms - *no_primary_since_ >= config_.grace_ms;
+  const ElectionDecision d = decide(status(), in.peers, grace_elapsed);
+  if (d.what == ElectionDecision::What::kBecomePrimary) {
+    primary_ = true;
+    epoch_ = d.epoch;
+    out.took_over = true;
+    no_primary_since_.reset();
+    out.log.push_back(fmt::format("replica {} is primary in epoch {} at log index {}", config_.replica_id, epoch_,
+                                  log_.last_index()));
+  } else if (d.what == ElectionDecision::What::kStepDown) {
+    primary_ = false;
+    epoch_ = std::max(epoch_, d.epoch);
+    out.log.push_back(fmt::format("replica {} steps down: {} is primary in epoch {}", config_.replica_id, d.leader, d.epoch));
+  } else if (!primary_ && d.epoch > epoch_) {
+    epoch_ = d.epoch;
+  }
+}
+
+Result<ServiceOutput> ReorgService::step(const ServiceStep& in) {
+  ServiceOutput out;
+  elect(in, out);
+  if (out.took_over) {
+    if (auto ok = journal_.save_epoch(epoch_); !ok) return std::unexpected(ok.error());
+  }
+  auto ok = primary_ ? as_primary(in, out) : as_backup(in, out);
+  if (!ok) return std::unexpected(ok.error());
+  out.primary = primary_;
+  out.epoch = epoch_;
+  return out;
+}
+
+Result<void> ReorgService::as_backup(const ServiceStep& in, ServiceOutput& out) {
+  if (in.snapshot && in.snapshot->last_index > log_.last_index()) {
+    auto restored = ReplicaLog::restore(org_, *in.snapshot);
+    if (!restored) return std::unexpected(restored.error());
+    log_ = std::move(*restored);
+    epoch_ = std::max(epoch_, in.snapshot_epoch);
+    if (auto ok = journal_.save_snapshot(log_.snapshot(), epoch_); !ok) return ok;
+    out.log.push_back(fmt::format("installed the primary's snapshot at log index {}", log_.last_index()));
+  }
+  std::vector<LogEntry> applied;
+  for (const auto& e : in.entries) {
+    if (e.index <= log_.last_index()) continue;  // already have it
+    if (e.epoch < epoch_) continue;              // from a primary that has been superseded
+    auto r = log_.replay(e);
+    if (!r) {
+      out.log.push_back(fmt::format("cannot replay entry {}: {}; waiting for a snapshot", e.index, r.error().message));
+      break;
+    }
+    applied.push_back(e);
+  }
+  return journal_.append(applied);
+}
+
+std::vector<Envelope> ReorgService::observe_agents(const ServiceStep& in) {
+  const std::string self = "reorgd/" + config_.replica_id;
+  std::uint64_t seq = log_.watermark(self);
+  std::vector<Envelope> out;
+  const auto& known = log_.control().agents();
+  for (const auto& [id, rec] : known) {
+    if (rec.live && !in.alive.contains(id)) out.push_back({self, ++seq, AgentLost{id}});
+  }
+  std::vector<Agent> states = in.agent_states;
+  std::sort(states.begin(), states.end(), [](const Agent& a, const Agent& b) { return a.id < b.id; });
+  for (const auto& a : states) {
+    if (!in.alive.contains(a.id)) continue;
+    auto it = known.find(a.id);
+    if (it == known.end() || !it->second.live) {
+      out.push_back({self, ++seq, AgentJoined{a}});
+      continue;
+    }
+    std::set<CapabilityId> caps;
+    for (const auto& [c, v] : a.possesses) caps.insert(c);
+    for (const auto& [c, v] : it->second.agent.possesses) caps.insert(c);
+    for (const auto& c : caps) {
+      const double now = a.possesses.contains(c) ? a.possesses.at(c) : 0.0;
+      const double before = it->second.agent.possesses.contains(c) ? it->second.agent.possesses.at(c) : 0.0;
+      if (now != before) out.push_back({self, ++seq, PossessesChanged{a.id, c, now}});
+    }
+  }
+  return out;
+}
+
+Result<void> ReorgService::as_primary(const ServiceStep& in, ServiceOutput& out) {
+  // Agents' own announcements first, then what senders asked for, in arrival order.
+  std::vector<Envelope> batch = observe_agents(in);
+  batch.insert(batch.end(), in.envelopes.begin(), in.envelopes.end());
+  std::map<std::string, Ack> acks;
+  for (const auto& e : batch) {
+    IntakeResult r = log_.submit(e, epoch_);
+    out.replicate.insert(out.replicate.end(), r.logged.begin(), r.logged.end());
+    for (auto& rep : r.reports) {
+      out.notices.insert(out.notices.end(), rep.notices.begin(), rep.notices.end());
+    }
+    if (r.what == Intake::kRefused) {
+      out.log.push_back(fmt::format("refused input {} from '{}': {}", e.seq, e.source, r.reason));
+      continue;
+    }
+    Ack& ack = acks[e.source];
+    ack.source = e.source;
+    ack.epoch = epoch_;
+    ack.watermark = log_.watermark(e.source);
+    if (r.what == Intake::kRejected) {
+      ack.rejected_seq = e.seq;
+      ack.reason = r.reason;
+      out.log.push_back(fmt::format("rejected input {} from '{}': {}", e.seq, e.source, r.reason));
+    }
+  }
+  // Durable before anyone hears of it.
+  if (auto ok = journal_.append(out.replicate); !ok) return ok;
+  for (auto& [source, ack] : acks) {
+    if (source.rfind("reorgd/", 0) != 0) out.acks.push_back(std::move(ack));
+  }
+  // Backups that lag beyond what the tail holds need the whole state.
+  for (const auto& p : in.peers) {
+    if (p.alive && !p.primary && p.last_index < log_.last_index() && log_.entries_after(p.last_index).empty()) {
+      out.send_snapshot = true;
+    }
+  }
+  if (!out.send_snapshot) {
+    std::uint64_t lagging = log_.last_index();
+    for (const auto& p : in.peers) {
+      if (p.alive && !p.primary) lagging = std::min(lagging, p.last_index);
+    }
+    const std::uint64_t first_new = out.replicate.empty() ? log_.last_index() : out.replicate.front().index - 1;
+    if (lagging < first_new) out.replicate = log_.entries_after(lagging);
+  }
+  publish_changes(out, out.took_over);
+  return {};
+}
+
+void ReorgService::publish_changes(ServiceOutput& out, bool everything) {
+  if (everything) {
+    published_goals_.clear();
+    published_assignments_.clear();
+  }
+  for (const auto& [id, g] : log_.control().goals().instances()) {
+    auto it = published_goals_.find(id);
+    if (it == published_goals_.end() || it->second != g.state) {
+      out.goals.push_back(g);
+      published_goals_[id] = g.state;
+    }
+  }
+  std::map<GoalId, Assignment> now;
+  for (const auto& a : log_.control().assignments()) now.emplace(a.goal, a);
+  for (const auto& [goal, a] : now) {
+    auto it = published_assignments_.find(goal);
+    if (it == published_assignments_.end() || !(it->second == a)) out.assignments.push_back(a);
+  }
+  for (const auto& [goal, a] : published_assignments_) {
+    if (!now.contains(goal)) out.withdrawn.push_back(goal);
+  }
+  published_assignments_ = std::move(now);
+}
+
+}  // namespace cadre::reorg
