@@ -216,7 +216,8 @@ Result<void> check_params(const std::vector<ParamSpec>& specs, const Params& giv
                   to_string(type_of(it->second)), to_string(spec.type));
     }
   }
-  for (const auto& [name, value] : given) {
+  for (const auto& entry : given) {
+    const std::string& name = entry.first;  // not a structured binding: clang 14 cannot capture those
     const bool declared = std::any_of(specs.begin(), specs.end(), [&](const ParamSpec& s) { return s.name == name; });
     if (!declared) return fail(ErrorCode::kInvalidInput, "{} has no parameter '{}'", what, name);
   }

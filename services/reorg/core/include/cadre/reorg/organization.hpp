@@ -104,7 +104,7 @@ struct ReorganizationPolicies {
 
 // Behavioural policy: when `on` happens, do `action` (e.g. unassignable -> escalate).
 struct BehaviouralPolicy {
-  std::string on;      // an event class id, or "unassignable", "agent_lost"
+  std::string on;      // an event class id, or "unassignable", "agent_lost", "reorganized"
   std::string action;  // "escalate" (tell the operator), "log"
   SourceLocation where;
 };

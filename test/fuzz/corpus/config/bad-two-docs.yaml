@@ -1,0 +1,3 @@
+organization: a
+---
+organization: b
