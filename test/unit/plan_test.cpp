@@ -206,6 +206,37 @@ TEST(PaperFigure7, EverySubsetOfUpToThreeLostAgentsKeepsTheInvariants) {
   }
 }
 
+TEST(SecondOrganization, WildfireRunUsesNegativeTriggerOrDecompositionAndPrecedence) {
+  auto org = config::load_organization(kDir + "/config/organizations/wildfire.yaml");
+  ASSERT_TRUE(org) << org.error().message;
+  auto team = config::load_team(kDir + "/config/teams/wildfire.yaml", *org);
+  ASSERT_TRUE(team) << team.error().message;
+  auto s = config::load_scenario(kDir + "/config/scenarios/wildfire.yaml", *org, &*team);
+  ASSERT_TRUE(s) << s.error().message;
+  ScenarioRunner run{*org, *team};
+  ASSERT_TRUE(run.start());
+  auto state_of = [&](const std::string& cls) {
+    for (const auto& [id, g] : run.control().goals().instances()) {
+      if (g.cls.value() == cls) return g.state;
+    }
+    return GoalState::kRemoved;
+  };
+  for (std::size_t i = 0; i < s->steps.size(); ++i) {
+    auto r = run.step(s->steps[i]);
+    ASSERT_TRUE(r) << r.error().message;
+    expect_invariants(run.control(), "wildfire step " + std::to_string(i + 1));
+    if (s->steps[i].kind == config::ScenarioStep::Kind::kEvent && s->steps[i].event.value() == "fire_confirmed") {
+      EXPECT_EQ(state_of("DropRetardant"), GoalState::kTriggered);  // waits for the perimeter
+    }
+  }
+  std::size_t removed = 0;
+  for (const auto& [id, g] : run.control().goals().instances()) removed += g.state == GoalState::kRemoved ? 1u : 0u;
+  EXPECT_EQ(removed, 1u);  // the withdrawn south sector
+  EXPECT_EQ(state_of("ConfirmFire"), GoalState::kAchieved);  // OR: the thermal check settled it
+  EXPECT_EQ(state_of("VisualCheck"), GoalState::kObviated);
+  EXPECT_EQ(state_of("DropRetardant"), GoalState::kActive);
+}
+
 // --- the command line ------------------------------------------------------------------------
 
 std::string slurp(std::FILE* f) {
