@@ -90,6 +90,7 @@ endif()
 # --- components, in dependency order ---------------------------------------------------------
 add_subdirectory(idl)
 add_subdirectory(services)
+add_subdirectory(robot_bridge)
 if(CADRE_BUILD_TESTING OR CADRE_BUILD_BENCHMARKS OR CADRE_BUILD_FUZZERS)
   add_subdirectory(test)
 endif()

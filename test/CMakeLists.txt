@@ -1,6 +1,8 @@
 add_subdirectory(support)
 if(CADRE_BUILD_TESTING)
   add_subdirectory(unit)
+  add_subdirectory(component)
+  add_subdirectory(system)
 endif()
 if(CADRE_BUILD_BENCHMARKS)
   add_subdirectory(bench)

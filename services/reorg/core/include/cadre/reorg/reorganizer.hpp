@@ -1,35 +1,59 @@
 // The reorganization algorithm (OMACS RA): the optimal assignment set under the policies.
 //
-//   ReorgProblem p{.org = &org, .agents = live, .goals = active_leaves, .current = phi,
-//                  .mode = ReorgMode::kPartial};
+//   ReorgProblem p;
+//   p.org = &org;  p.agents = live;  p.goals = active_leaves;  p.current = phi;
+//   p.mode = ReorgMode::kPartial;
 //   Result<ReorgResult> r = reorganize(p);
-//   for (const Assignment& a : r->assignments) ...;   // r->unassignable: goals nobody can pursue
+//   for (const Assignment& a : r->assignments) ...;   // r->unassignable: goals left without one
 //
 // Guarantee. Among all assignment sets that every assignment policy allows (each goal to at most
 // one <agent, role> with potential > 0; at most k goals per agent; at most one role per agent if
 // that policy is on; role restrictions; pins), the result is lexicographically best by:
 //   1. the highest oaf (the sum of potentials, exact on Scores);
 //   2. then (policy `stability`) the fewest moved assignments: current assignments that are still
-//      valid (live agent, active goal, allowed, potential > 0) but not kept as they are;
+//      valid (live agent, active goal, the pin allows it, potential > 0 for its role) but not
+//      kept as they are (same agent, same role);
 //   3. then (policy `least_workload`) the least workload: the sum over agents of load^2, where
-//      load is an agent's number of assignments; so among equally able agents loads differ by at
-//      most one and new goals go to the least loaded agents;
-//   4. then a fixed order (agents and goals by id), so the output does not depend on the order
-//      of the input vectors.
-// kPartial keeps every still-valid current assignment and places only new and orphaned goals;
-// kFull reconsiders every goal. A goal that no live agent can pursue is listed in
-// `unassignable`, never dropped silently.
+//      load is an agent's number of assignments (kept ones included); so among equally able
+//      agents loads differ by at most one and new goals go to the least loaded agents. Leaving a
+//      goal unassigned at no loss of oaf is also "less work" and is preferred;
+//   4. then a deterministic choice: the result is a function of the id-ordered input, so the
+//      same inputs in any order give the same output. (It is not promised to be the smallest in
+//      some order; replicas agree because they run the same code on the same input.)
+// An agent uses its best role for a goal; between equally good roles it keeps the current one,
+// else takes the smallest role id. A pin (the first in the list whose class matches and whose
+// `match` parameters the goal has, with equal values) allows only its agent; pinned to a lost
+// agent, the goal is unassignable.
+// kPartial keeps every still-valid current assignment, except that if k or one-role would be
+// broken (the policies changed), it keeps them in goal id order while they fit and places the
+// rest again; it places new and orphaned goals under criteria 1 and 3. kFull reconsiders every
+// goal. Every goal without an assignment in the result, for lack of a capable agent or of
+// capacity, is listed in `unassignable`. `moved` and `workload` are always computed; the
+// current assignments' `potential` fields are ignored (recomputed). Of several current
+// assignments naming one goal, the first valid one in (goal, agent, role) order counts.
 //
-// Algorithm. Without `one_role_per_agent`, a min-cost flow (LEMON NetworkSimplex): goals that are
-// interchangeable (same class, same pin, and with the default potential, same potentials) are
-// one node; agents are nodes with capacity k; a kept assignment earns a bonus smaller than one
-// Score unit of oaf; then the workload is balanced exactly inside the optimal face of that flow.
-// O(flow on (classes x agents) arcs); 1,000 agents x 10,000 goals: see services/reorg/README.md.
-// With `one_role_per_agent`, an integer program (GLPK, exact MIP) with the same objective.
-// A potential that depends on a goal's parameters makes every goal its own node.
+// Potentials: the default is Organization::potential. A custom PotentialFunction refines it: it
+// is called only for roles whose achieves for the goal's class is positive, role restrictions
+// still apply, and its result is clamped to [0, 1]. With `depends_on_params = false` it is
+// evaluated once per (agent, role, class), on the class's lowest-id goal.
 //
-// Determinism: the inputs are put in canonical order first; the same inputs in any order give
-// the same output. Pure; thread-safe for distinct problems.
+// Algorithm. Without `one_role_per_agent`: two min-cost flows (LEMON NetworkSimplex, int64
+// costs). Interchangeable goals (same class and pin; every goal alone when the potential
+// depends on parameters) form one node; agents are nodes with capacity k. Stage 1 maximizes
+// oaf * (K+1) + kept, K the number of keepable goals, i.e. criteria 1 and 2 exactly. Stage 2
+// minimizes sum(load^2) on the optimal face of stage 1 (arcs with non-zero reduced cost fixed,
+// from stage 1's duals, checked by complementary slackness), with the convex cost as unit arcs
+// up to a load level that doubles until it is provably not binding. Cost: the two simplex runs
+// on O(groups x agents + goals) arcs plus O(G log G) canonicalization; 1,000 agents x 10,000
+// goals in tens of ms, see services/reorg/README.md for the measured table.
+// With `one_role_per_agent`: an integer program (GLPK branch-and-cut, exact: gap 0) over
+// (agent, role, goal group) counts with the same objective scalarized by integer weights
+// chooses each agent's role; the flow above, restricted to those roles, then places the goals.
+// It fails with kTooLarge when the weighted objective would not be exact in doubles (>= 2^53),
+// beyond 200,000 columns, or after 60 s of search. Exponential in the worst case: keep it small.
+//
+// Errors: kInvalidInput for a null organization or duplicate agent or goal ids; kInternal if a
+// solver misbehaves. Pure; thread-safe for distinct problems (GLPK's environment is per thread).
 #pragma once
 
 #include <functional>
@@ -42,53 +66,62 @@
 namespace cadre::reorg {
 
 // An active leaf goal to be assigned.
+// (Members have `{}` initializers so that g++ 12 does not warn about designated initializers
+// that leave some out.)
 struct GoalToAssign {
-  GoalId id;
-  GoalClassId cls;
-  Params params;
+  GoalId id{};
+  GoalClassId cls{};
+  Params params{};
 };
 
 struct Assignment {
-  AgentId agent;
-  RoleId role;
-  GoalId goal;
+  AgentId agent{};
+  RoleId role{};
+  GoalId goal{};
   Score potential = 0;
   auto operator<=>(const Assignment&) const = default;
 };
 
 // A pluggable potential. The default is Organization::potential (depends on the goal's class
 // only); a custom one may read the goal's parameters (e.g. distance to an area) and must then
-// say so with `depends_on_params = true`.
+// say so with `depends_on_params = true`. It must be deterministic; it is called from the
+// calling thread only.
 struct PotentialFunction {
-  std::function<Score(const Organization&, const Agent&, const Role&, const GoalToAssign&)> fn;
+  std::function<Score(const Organization&, const Agent&, const Role&, const GoalToAssign&)> fn{};
   bool depends_on_params = false;
 };
 
 struct ReorgProblem {
-  const Organization* org = nullptr;
-  std::vector<Agent> agents;        // the live agents
-  std::vector<GoalToAssign> goals;  // the Active leaf goals
-  std::vector<Assignment> current;  // the current assignment set (may name dead agents, gone goals)
+  const Organization* org = nullptr;  // must outlive the call
+  std::vector<Agent> agents{};        // the live agents
+  std::vector<GoalToAssign> goals{};  // the Active leaf goals
+  std::vector<Assignment> current{};  // the current assignment set (may name dead agents, gone goals)
   ReorgMode mode = ReorgMode::kFull;
-  PotentialFunction potential;      // empty fn: Organization::potential
+  PotentialFunction potential{};      // empty fn: Organization::potential
 };
 
 struct ReorgResult {
-  std::vector<Assignment> assignments;  // in goal id order
-  std::vector<GoalId> unassignable;     // in id order
+  std::vector<Assignment> assignments{};  // in goal id order
+  std::vector<GoalId> unassignable{};     // in id order
   Score oaf = 0;
-  int moved = 0;                        // criterion 2
-  std::int64_t workload = 0;            // criterion 3: sum of load^2
-  std::string solver;                   // "flow", "mip" or "exhaustive"
+  int moved = 0;                          // criterion 2
+  std::int64_t workload = 0;              // criterion 3: sum of load^2
+  std::string solver{};                   // "flow", "mip" or "exhaustive"
 };
 
 [[nodiscard]] Result<ReorgResult> reorganize(const ReorgProblem& problem);
 
-// Reference solver for tests: tries every assignment set. Fails with kTooLarge beyond
-// (agents+1)^goals > 5e6 combinations.
+// Reference solver for tests: tries every assignment set (each goal unassigned or given to an
+// agent in one of its best roles, or with one_role_per_agent in any role with potential > 0)
+// and keeps the lexicographically best. Fails with kTooLarge when the product over goals of
+// their numbers of choices exceeds 5e6.
 [[nodiscard]] Result<ReorgResult> reorganize_exhaustive(const ReorgProblem& problem);
 
 // Checks a result against every assignment policy and the problem; empty when all hold.
+// Checks: goal order and uniqueness, goals in the problem, live agents, existing roles, each
+// potential positive and equal to the recomputed one, role restrictions, pins, k, one role per
+// agent, in kPartial every kept-by-rule current assignment kept, and that unassignable, oaf,
+// moved and workload describe the assignments. Not a check of optimality.
 [[nodiscard]] std::vector<std::string> check_policies(const ReorgProblem& problem,
                                                       const ReorgResult& result);
 

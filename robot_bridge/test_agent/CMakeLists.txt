@@ -1,0 +1,5 @@
+# cadre::test_agent and cadre-test-agent: a scriptable stand-in robot for system tests (header).
+cadre_add_library(NAME test_agent SRCS src/test_agent.cpp
+  PUBLIC_DEPS cadre::common PRIVATE_DEPS cadre::reorg_dds cadre::dds cadre::idl)
+cadre_add_executable(NAME cadre-test-agent SRCS test_agent_main.cpp
+  DEPS cadre::test_agent CLI11::CLI11 fmt::fmt)

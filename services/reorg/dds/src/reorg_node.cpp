@@ -1,0 +1,568 @@
+#include "cadre/reorg/dds/reorg_node.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "cadre/dds/entity.hpp"
+#include "cadre/dds/liveliness.hpp"
+#include "cadre/dds/profiles.hpp"
+#include "cadre/dds/reader.hpp"
+#include "cadre/dds/waitset.hpp"
+#include "cadre/dds/writer.hpp"
+#include "cadre/reorg/control.hpp"
+#include "cadre/reorg/dds/mapping.hpp"
+#include "cadre/reorg/journal.hpp"
+#include "cadre/reorg/journal/sqlite_journal.hpp"
+#include "cadre/reorg/service.hpp"
+
+namespace cadre::reorg::node {
+
+namespace cd = ::cadre::dds;
+namespace wire = ::cadre::reorg::wire;
+using std::chrono::milliseconds;
+
+namespace {
+
+constexpr dds_attach_t kDataToken = 1;
+constexpr dds_attach_t kLivenessToken = 2;
+
+template <typename T>
+Result<void> lift(Result<T>& r, std::string_view what) {
+  if (r) return {};
+  return fail(r.error().code, "{}: {}", what, r.error().message);
+}
+
+}  // namespace
+
+struct ReorgNode::Impl {
+  NodeConfig config;
+  std::unique_ptr<SqliteJournal> journal;
+  std::optional<ReorgService> service;
+
+  std::optional<cd::Participant> participant;
+  std::optional<cd::Topic<cadre_AgentState>> agents_topic;
+  std::optional<cd::Topic<cadre_Event>> events_topic;
+  std::optional<cd::Topic<cadre_OperatorCommand>> commands_topic;
+  std::optional<cd::Topic<cadre_GoalInstance>> goals_topic;
+  std::optional<cd::Topic<cadre_Assignment>> assignments_topic;
+  std::optional<cd::Topic<cadre_Ack>> acks_topic;
+  std::optional<cd::Topic<cadre_ReplicaStatus>> replicas_topic;
+  std::optional<cd::Topic<cadre_LogEntry>> log_topic;
+
+  std::optional<cd::Reader<cadre_AgentState>> agents_reader;
+  std::optional<cd::Reader<cadre_Event>> events_reader;
+  std::optional<cd::Reader<cadre_OperatorCommand>> commands_reader;
+  std::optional<cd::Reader<cadre_ReplicaStatus>> replicas_reader;
+  std::optional<cd::Reader<cadre_LogEntry>> log_reader;
+  std::optional<cd::Writer<cadre_GoalInstance>> goals_writer;
+  std::optional<cd::Writer<cadre_Assignment>> assignments_writer;
+  std::optional<cd::Writer<cadre_Ack>> acks_writer;
+  std::optional<cd::Writer<cadre_ReplicaStatus>> status_writer;
+  std::optional<cd::Writer<cadre_LogEntry>> log_writer;
+
+  std::unique_ptr<cd::LivelinessTracker> agents_liveness;
+  std::unique_ptr<cd::LivelinessTracker> replicas_liveness;
+  std::vector<cd::ReadCondition> conditions;
+  std::optional<cd::Waitset> waitset;
+
+  std::map<AgentId, Agent> announced;                // latest valid state per agent
+  std::map<std::string, ReplicaView> peers;          // other replicas, last status
+  std::map<std::uint64_t, LogEntry> pending_entries; // from the primary, by index
+  // What this primary publishes, re-written every republish_ms: EXCLUSIVE ownership does not
+  // back-fill, so a reader that still credits a dead primary's writer (same strength, lower
+  // GUID) until its lease expires would otherwise never get the unchanged instances.
+  std::map<GoalId, wire::GoalMessage> live_goals;
+  std::map<GoalId, wire::AssignmentMessage> live_assignments;
+  std::int64_t last_republish_ms = 0;
+  std::optional<wire::ReplicaStatusMessage> last_status;
+  std::int64_t last_assert_ms = 0;
+  std::int64_t last_status_ms = 0;
+  bool configured = false;
+
+  void log(const std::string& line) const { config.log(line); }
+  [[nodiscard]] std::int64_t now() const { return config.clock(); }
+  [[nodiscard]] std::int64_t period_ms() const { return std::max<std::int64_t>(1, config.lease_ms / 5); }
+
+  Result<void> recover_or_start();
+  Result<void> create_entities();
+  [[nodiscard]] std::optional<std::string> unfit(const Agent& a) const;
+  void take_agents();
+  std::vector<Envelope> take_inputs();
+  void take_replicas();
+  void take_log();
+  Result<void> publish(const ServiceOutput& out);
+  Result<void> republish();
+  // Every kSnapshotEvery entries the journal gets a snapshot, so that recovery stays short.
+  static constexpr std::uint64_t kSnapshotEvery = 1000;
+  std::uint64_t snapshot_index = 0;
+  Result<void> maybe_snapshot();
+  Result<void> publish_status(bool force);
+};
+
+Result<void> ReorgNode::Impl::recover_or_start() {
+  auto j = SqliteJournal::open(config.journal_path);
+  if (!j) return fail(j.error().code, "journal {}: {}", config.journal_path, j.error().message);
+  journal = std::move(*j);
+  auto loaded = journal->load();
+  if (!loaded) return fail(loaded.error().code, "journal {}: {}", config.journal_path, loaded.error().message);
+  ServiceConfig sc{config.replica_id, config.strength, config.grace_ms};
+  if (loaded->snapshot) {
+    const std::uint64_t epoch = loaded->epoch;
+    const std::size_t entries = loaded->entries.size();
+    auto rl = recover(config.org, std::move(*loaded));
+    if (!rl) return fail(rl.error().code, "journal {}: recovery failed: {}", config.journal_path, rl.error().message);
+    log(fmt::format("recovered from {}: log index {}, {} entries after the snapshot, epoch {}", config.journal_path,
+                    rl->last_index(), entries, epoch));
+    snapshot_index = rl->last_index() - std::min<std::uint64_t>(rl->last_index(), entries);
+    service.emplace(std::move(sc), config.org, std::move(*rl), *journal, epoch);
+    return {};
+  }
+  ControlComponent cc{config.org};
+  if (config.team) {
+    for (const Agent& a : *config.team) {
+      if (auto ok = cc.add_agent(a); !ok) return fail(ok.error().code, "team: {}", ok.error().message);
+    }
+  }
+  ReplicaLog rl{std::move(cc)};
+  auto started = rl.start();
+  if (!started) return fail(started.error().code, "start: {}", started.error().message);
+  if (auto ok = journal->save_snapshot(rl.snapshot(), 0); !ok) {
+    return fail(ok.error().code, "journal {}: {}", config.journal_path, ok.error().message);
+  }
+  log(fmt::format("started organization {} afresh (journal {})", config.org.name, config.journal_path));
+  service.emplace(std::move(sc), config.org, std::move(rl), *journal, 0);
+  return {};
+}
+
+Result<void> ReorgNode::Impl::create_entities() {
+  const cd::Duration lease = milliseconds{config.lease_ms};
+  cd::ParticipantOptions po;
+  po.name = "cadre-reorgd/" + config.replica_id;
+  po.user_data = "reorgd/" + config.replica_id;
+  auto pp = cd::Participant::create(config.domain_id, po);
+  if (!pp) return fail(pp.error().code, "participant (domain {}): {}", config.domain_id, pp.error().message);
+  participant.emplace(std::move(*pp));
+  const cd::Participant& p = *participant;
+
+#define CADRE_TRY_EMPLACE(slot, expr)                                   \
+  do {                                                                  \
+    auto r_ = (expr);                                                   \
+    if (!r_) return fail(r_.error().code, "{}", r_.error().message);    \
+    (slot).emplace(std::move(*r_));                                     \
+  } while (false)
+
+  CADRE_TRY_EMPLACE(agents_topic, cd::Topic<cadre_AgentState>::create(p, cd::kAgentsTopic, cadre_AgentState_desc,
+                                                                       cd::profiles::state_topic()));
+  CADRE_TRY_EMPLACE(events_topic,
+                    cd::Topic<cadre_Event>::create(p, cd::kEventsTopic, cadre_Event_desc, cd::profiles::queue_topic()));
+  CADRE_TRY_EMPLACE(commands_topic, cd::Topic<cadre_OperatorCommand>::create(p, cd::kCommandsTopic,
+                                                                             cadre_OperatorCommand_desc,
+                                                                             cd::profiles::queue_topic()));
+  CADRE_TRY_EMPLACE(goals_topic, cd::Topic<cadre_GoalInstance>::create(p, cd::kGoalsTopic, cadre_GoalInstance_desc,
+                                                                       cd::profiles::owned_topic()));
+  CADRE_TRY_EMPLACE(assignments_topic,
+                    cd::Topic<cadre_Assignment>::create(p, cd::kAssignmentsTopic, cadre_Assignment_desc,
+                                                        cd::profiles::owned_topic()));
+  CADRE_TRY_EMPLACE(acks_topic,
+                    cd::Topic<cadre_Ack>::create(p, cd::kAcksTopic, cadre_Ack_desc, cd::profiles::owned_topic()));
+  CADRE_TRY_EMPLACE(replicas_topic, cd::Topic<cadre_ReplicaStatus>::create(p, cd::kReplicasTopic,
+                                                                           cadre_ReplicaStatus_desc,
+                                                                           cd::profiles::state_topic()));
+  CADRE_TRY_EMPLACE(log_topic,
+                    cd::Topic<cadre_LogEntry>::create(p, cd::kLogTopic, cadre_LogEntry_desc, cd::profiles::queue_topic()));
+
+  CADRE_TRY_EMPLACE(agents_reader, cd::Reader<cadre_AgentState>::create(p, *agents_topic));
+  {
+    auto t = cd::LivelinessTracker::attach(p, agents_reader->handle());
+    if (!t) return fail(t.error().code, "agents liveliness: {}", t.error().message);
+    agents_liveness = std::move(*t);
+  }
+  CADRE_TRY_EMPLACE(events_reader, cd::Reader<cadre_Event>::create(p, *events_topic));
+  CADRE_TRY_EMPLACE(commands_reader, cd::Reader<cadre_OperatorCommand>::create(p, *commands_topic));
+  CADRE_TRY_EMPLACE(replicas_reader, cd::Reader<cadre_ReplicaStatus>::create(p, *replicas_topic));
+  {
+    auto t = cd::LivelinessTracker::attach(p, replicas_reader->handle());
+    if (!t) return fail(t.error().code, "replicas liveliness: {}", t.error().message);
+    replicas_liveness = std::move(*t);
+  }
+  CADRE_TRY_EMPLACE(log_reader, cd::Reader<cadre_LogEntry>::create(p, *log_topic));
+
+  const auto owned = cd::profiles::replica_writer(config.replica_id, config.strength);
+  CADRE_TRY_EMPLACE(goals_writer, cd::Writer<cadre_GoalInstance>::create(p, *goals_topic, owned));
+  CADRE_TRY_EMPLACE(assignments_writer, cd::Writer<cadre_Assignment>::create(p, *assignments_topic, owned));
+  CADRE_TRY_EMPLACE(acks_writer, cd::Writer<cadre_Ack>::create(p, *acks_topic, owned));
+  CADRE_TRY_EMPLACE(log_writer, cd::Writer<cadre_LogEntry>::create(p, *log_topic,
+                                                                    cd::profiles::sender_writer("reorgd/" + config.replica_id)));
+  CADRE_TRY_EMPLACE(status_writer, cd::Writer<cadre_ReplicaStatus>::create(
+                                       p, *replicas_topic, cd::profiles::liveliness_writer(config.replica_id, lease)));
+#undef CADRE_TRY_EMPLACE
+
+  auto ws = cd::Waitset::create(p);
+  if (!ws) return fail(ws.error().code, "waitset: {}", ws.error().message);
+  waitset.emplace(std::move(*ws));
+  for (dds_entity_t rd : {agents_reader->handle(), events_reader->handle(), commands_reader->handle(),
+                          replicas_reader->handle(), log_reader->handle()}) {
+    auto rc = cd::ReadCondition::create(rd);
+    if (!rc) return fail(rc.error().code, "read condition: {}", rc.error().message);
+    conditions.push_back(std::move(*rc));
+  }
+  for (const auto& rc : conditions) {
+    if (auto ok = waitset->attach(rc.handle(), kDataToken); !ok) return ok;
+  }
+  if (auto ok = waitset->attach(agents_liveness->condition(), kLivenessToken); !ok) return ok;
+  if (auto ok = waitset->attach(replicas_liveness->condition(), kLivenessToken); !ok) return ok;
+  return {};
+}
+
+std::optional<std::string> ReorgNode::Impl::unfit(const Agent& a) const {
+  if (a.types.empty()) return std::string{"it has no agent type"};
+  for (const auto& t : a.types) {
+    if (config.org.find_type(t) == nullptr) return fmt::format("unknown agent type '{}'", t.value());
+  }
+  for (const auto& [cap, v] : a.possesses) {
+    if (config.org.find_capability(cap) == nullptr) return fmt::format("unknown capability '{}'", cap.value());
+  }
+  return std::nullopt;
+}
+
+Result<void> ReorgNode::Impl::maybe_snapshot() {
+  const std::uint64_t index = service->log().last_index();
+  if (index < snapshot_index + kSnapshotEvery) return {};
+  if (auto ok = journal->save_snapshot(service->log().snapshot(), service->epoch()); !ok) {
+    return fail(ok.error().code, "journal {}: {}", config.journal_path, ok.error().message);
+  }
+  snapshot_index = index;
+  return {};
+}
+
+void ReorgNode::Impl::take_agents() {
+  for (const cd::LivenessEvent& e : agents_liveness->poll()) {
+    log(fmt::format("agent '{}' liveliness {}", e.id, cd::to_string(e.change)));
+  }
+  while (true) {
+    auto loan = agents_reader->take();
+    if (!loan) {
+      log(fmt::format("agents: {}", loan.error().message));
+      return;
+    }
+    if (loan->empty()) return;
+    for (auto s : *loan) {
+      if (!s.valid()) continue;  // no writers / disposed: liveliness says whether it is gone
+      auto m = wire::from_wire(s.data());
+      if (!m) {
+        const char* id = s->agent_id != nullptr ? s->agent_id : "";
+        log(fmt::format("ignored agent state from '{}': {}", id, m.error().message));
+        continue;
+      }
+      agents_liveness->note_sample(s.publication_handle(), m->agent.id.value());
+      // What the organization would reject is refused here, once per announcement: the service
+      // is level-triggered and would otherwise journal the same rejected join every iteration.
+      if (auto why = unfit(m->agent)) {
+        log(fmt::format("ignored agent state from '{}': {}", m->agent.id.value(), *why));
+        announced.erase(m->agent.id);
+        continue;
+      }
+      announced[m->agent.id] = std::move(m->agent);
+    }
+  }
+}
+
+std::vector<Envelope> ReorgNode::Impl::take_inputs() {
+  std::vector<Envelope> out;
+  while (true) {
+    auto loan = events_reader->take();
+    if (!loan) {
+      log(fmt::format("events: {}", loan.error().message));
+      break;
+    }
+    if (loan->empty()) break;
+    for (auto s : *loan) {
+      if (!s.valid()) continue;
+      auto m = wire::from_wire(s.data());
+      if (!m) {
+        log(fmt::format("ignored event {} from '{}': {}", s->seq, s->source_id != nullptr ? s->source_id : "",
+                        m.error().message));
+        continue;
+      }
+      out.push_back(wire::to_envelope(*m));
+    }
+  }
+  while (true) {
+    auto loan = commands_reader->take();
+    if (!loan) {
+      log(fmt::format("commands: {}", loan.error().message));
+      break;
+    }
+    if (loan->empty()) break;
+    for (auto s : *loan) {
+      if (!s.valid()) continue;
+      auto m = wire::from_wire(s.data());
+      if (!m) {
+        log(fmt::format("ignored command {} from '{}': {}", s->seq, s->console_id != nullptr ? s->console_id : "",
+                        m.error().message));
+        continue;
+      }
+      out.push_back(wire::to_envelope(*m));
+    }
+  }
+  return out;
+}
+
+void ReorgNode::Impl::take_replicas() {
+  for (const cd::LivenessEvent& e : replicas_liveness->poll()) {
+    if (e.id != config.replica_id) log(fmt::format("replica '{}' liveliness {}", e.id, cd::to_string(e.change)));
+  }
+  while (true) {
+    auto loan = replicas_reader->take();
+    if (!loan) {
+      log(fmt::format("replicas: {}", loan.error().message));
+      return;
+    }
+    if (loan->empty()) return;
+    for (auto s : *loan) {
+      if (!s.valid()) continue;
+      auto m = wire::from_wire(s.data());
+      if (!m) {
+        log(fmt::format("ignored replica status: {}", m.error().message));
+        continue;
+      }
+      if (m->replica.value() == config.replica_id) continue;
+      replicas_liveness->note_sample(s.publication_handle(), m->replica.value());
+      peers[m->replica.value()] =
+          ReplicaView{m->replica.value(), m->epoch, m->primary, m->last_index, m->strength, true};
+    }
+  }
+}
+
+void ReorgNode::Impl::take_log() {
+  while (true) {
+    auto loan = log_reader->take();
+    if (!loan) {
+      log(fmt::format("log: {}", loan.error().message));
+      return;
+    }
+    if (loan->empty()) return;
+    for (auto s : *loan) {
+      if (!s.valid()) continue;
+      auto e = wire::from_wire(s.data());
+      if (!e) {
+        log(fmt::format("ignored log entry {}: {}", s->index, e.error().message));
+        continue;
+      }
+      if (e->index > service->log().last_index()) pending_entries.emplace(e->index, std::move(*e));
+    }
+  }
+}
+
+Result<void> ReorgNode::Impl::publish(const ServiceOutput& out) {
+  const std::uint64_t epoch = out.epoch;
+  for (const GoalInstance& g : out.goals) {
+    wire::GoalMessage m{epoch, g};
+    auto w = wire::to_wire(m);
+    if (auto ok = goals_writer->write(*w); !ok) return ok;
+    live_goals[g.id] = std::move(m);
+  }
+  const GoalTree& tree = service->log().control().goals();
+  for (const Assignment& a : out.assignments) {
+    wire::AssignmentMessage m{epoch, a, {}, {}};
+    if (const GoalInstance* g = tree.find(a.goal)) {
+      m.goal_class = g->cls;
+      m.params = g->params;
+    }
+    auto w = wire::to_wire(m);
+    if (auto ok = assignments_writer->write(*w); !ok) return ok;
+    live_assignments[a.goal] = std::move(m);
+  }
+  for (const GoalId& g : out.withdrawn) {
+    // Only the key matters to a dispose; the strings are set so that nothing is NULL.
+    cd::OwnedSample<cadre_Assignment> key{cadre_Assignment_desc};
+    key->goal_id = g.value;
+    key->epoch = epoch;
+    key->agent_id = dds_string_dup("");
+    key->role_id = dds_string_dup("");
+    key->goal_class = dds_string_dup("");
+    if (auto ok = assignments_writer->dispose(*key); !ok) return ok;
+    live_assignments.erase(g);
+  }
+  for (const Ack& a : out.acks) {
+    auto w = wire::to_wire(wire::AckMessage{wire::SenderId{a.source}, a.watermark, a.epoch,
+                                            wire::ReplicaId{config.replica_id}, a.rejected_seq, a.reason});
+    if (auto ok = acks_writer->write(*w); !ok) return ok;
+  }
+  for (const LogEntry& e : out.replicate) {
+    auto w = wire::to_wire(e);
+    if (auto ok = log_writer->write(*w); !ok) return ok;
+  }
+  return {};
+}
+
+Result<void> ReorgNode::Impl::republish() {
+  for (const auto& [id, m] : live_goals) {
+    auto w = wire::to_wire(m);
+    if (auto ok = goals_writer->write(*w); !ok) return ok;
+  }
+  for (const auto& [id, m] : live_assignments) {
+    auto w = wire::to_wire(m);
+    if (auto ok = assignments_writer->write(*w); !ok) return ok;
+  }
+  return {};
+}
+
+Result<void> ReorgNode::Impl::publish_status(bool force) {
+  const ReplicaView v = service->status();
+  wire::ReplicaStatusMessage m{wire::ReplicaId{v.id}, v.epoch, v.primary, v.last_index, 0, 0, v.strength};
+  const std::int64_t t = now();
+  // A changed status at once; an unchanged one now and then (it also renews liveliness).
+  if (!force && last_status && *last_status == m && t - last_status_ms < 1000) return {};
+  auto w = wire::to_wire(m);
+  if (auto ok = status_writer->write(*w); !ok) return ok;
+  last_status = m;
+  last_status_ms = t;
+  return {};
+}
+
+ReorgNode::ReorgNode() : impl_(std::make_unique<Impl>()) {}
+ReorgNode::~ReorgNode() { shutdown(); }
+
+Result<void> ReorgNode::configure(NodeConfig config) {
+  if (impl_->configured) return fail(ErrorCode::kConflict, "ReorgNode::configure: already configured");
+  if (config.replica_id.empty()) return fail(ErrorCode::kInvalidInput, "replica id: must not be empty");
+  if (config.lease_ms < 10) return fail(ErrorCode::kInvalidInput, "lease: {} ms is below 10 ms", config.lease_ms);
+  if (config.journal_path.empty()) return fail(ErrorCode::kInvalidInput, "journal: a path is required");
+  if (!config.clock) {
+    config.clock = [] {
+      return std::chrono::duration_cast<milliseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    };
+  }
+  if (!config.log) {
+    config.log = [](const std::string& line) {
+      std::fprintf(stderr, "%s\n", line.c_str());
+      std::fflush(stderr);
+    };
+  }
+  impl_->config = std::move(config);
+  if (auto ok = impl_->recover_or_start(); !ok) return ok;
+  if (auto ok = impl_->create_entities(); !ok) {
+    shutdown();
+    return ok;
+  }
+  impl_->configured = true;
+  return impl_->publish_status(true);
+}
+
+Result<void> ReorgNode::iterate() {
+  Impl& n = *impl_;
+  if (!n.configured) return fail(ErrorCode::kConflict, "ReorgNode: not configured");
+  auto fired = n.waitset->wait(milliseconds{n.period_ms()});
+  if (!fired) return fail(fired.error().code, "waitset: {}", fired.error().message);
+
+  n.take_agents();
+  ServiceStep in;
+  in.envelopes = n.take_inputs();
+  n.take_replicas();
+  n.take_log();
+  in.now_ms = n.now();
+  for (const auto& [id, agent] : n.announced) {
+    if (n.agents_liveness->is_alive(id.value())) {
+      in.alive.insert(id);
+      in.agent_states.push_back(agent);
+    }
+  }
+  for (auto& [id, view] : n.peers) {
+    view.alive = n.replicas_liveness->is_alive(id);
+    in.peers.push_back(view);
+  }
+  // A backup replays the primary's entries in index order, without gaps.
+  std::uint64_t next = n.service->log().last_index() + 1;
+  for (auto it = n.pending_entries.begin(); it != n.pending_entries.end();) {
+    if (it->first < next) {
+      it = n.pending_entries.erase(it);
+    } else if (it->first == next) {
+      in.entries.push_back(it->second);
+      ++next;
+      it = n.pending_entries.erase(it);
+    } else {
+      break;
+    }
+  }
+
+  auto out = n.service->step(in);
+  if (!out) return fail(out.error().code, "step: {}", out.error().message);
+  for (const std::string& line : out->log) n.log(line);
+  for (const Notice& notice : out->notices) {
+    n.log(fmt::format("notice {} ({}): {}", notice.on, notice.action, notice.text));
+  }
+  if (out->took_over) n.log(fmt::format("primary now, epoch {}", out->epoch));
+  if (out->primary) {
+    if (out->took_over) {
+      n.live_goals.clear();  // everything follows under the new epoch
+      n.live_assignments.clear();
+    }
+    if (auto ok = n.publish(*out); !ok) return ok;
+    if (in.now_ms - n.last_republish_ms >= n.config.republish_ms) {
+      if (auto ok = n.republish(); !ok) return ok;
+      n.last_republish_ms = in.now_ms;
+    }
+  } else {
+    n.live_goals.clear();
+    n.live_assignments.clear();
+  }
+  if (auto ok = n.maybe_snapshot(); !ok) return ok;
+  if (auto ok = n.publish_status(false); !ok) return ok;
+  const std::int64_t t = n.now();
+  if (t - n.last_assert_ms >= n.period_ms()) {
+    if (auto ok = n.participant->assert_liveliness(); !ok) return ok;
+    n.last_assert_ms = t;
+  }
+  return {};
+}
+
+Result<void> ReorgNode::run(const std::atomic<bool>& stop, const std::function<void()>& on_iteration) {
+  while (!stop.load()) {
+    if (auto ok = iterate(); !ok) return ok;
+    if (on_iteration) on_iteration();
+  }
+  return {};
+}
+
+void ReorgNode::shutdown() {
+  Impl& n = *impl_;
+  n.waitset.reset();
+  n.conditions.clear();
+  n.agents_liveness.reset();  // before the participant
+  n.replicas_liveness.reset();
+  n.status_writer.reset();
+  n.log_writer.reset();
+  n.acks_writer.reset();
+  n.assignments_writer.reset();
+  n.goals_writer.reset();
+  n.log_reader.reset();
+  n.replicas_reader.reset();
+  n.commands_reader.reset();
+  n.events_reader.reset();
+  n.agents_reader.reset();
+  n.log_topic.reset();
+  n.replicas_topic.reset();
+  n.acks_topic.reset();
+  n.assignments_topic.reset();
+  n.goals_topic.reset();
+  n.commands_topic.reset();
+  n.events_topic.reset();
+  n.agents_topic.reset();
+  if (n.participant) {
+    (void)n.participant->reset();
+    n.participant.reset();
+  }
+  n.configured = false;
+}
+
+bool ReorgNode::primary() const { return impl_->service && impl_->service->primary(); }
+std::uint64_t ReorgNode::epoch() const { return impl_->service ? impl_->service->epoch() : 0; }
+
+}  // namespace cadre::reorg::node

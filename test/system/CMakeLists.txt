@@ -1,0 +1,11 @@
+# System tier: several processes, kill -9, SIGSTOP, restarts. Label `system`.
+# Needs cadre-reorgd (services/reorg/app) and cadre-test-agent (robot_bridge/test_agent).
+cadre_add_test(NAME reorgd_system_test
+  SRCS reorgd_system_test.cpp
+  DEPS cadre::testing
+  LABELS system
+  TIMEOUT 120)
+target_compile_definitions(reorgd_system_test PRIVATE
+  CADRE_REORGD="$<TARGET_FILE:cadre-reorgd>"
+  CADRE_TEST_AGENT="$<TARGET_FILE:cadre-test-agent>")
+add_dependencies(reorgd_system_test cadre-reorgd cadre-test-agent)

@@ -1,0 +1,371 @@
+// System tier: cadre-reorgd with the IED organization and four cadre-test-agent processes
+// (a laptop and three patrollers) on one loopback domain. The laptop raises `monitor` and five
+// `patrol` events; the five PatrolArea goals are spread over the patrollers; a patroller killed
+// with SIGKILL and then one stopped with SIGSTOP lose their goals to the survivors; a reorgd
+// killed with SIGKILL and restarted on the same journal resumes under a higher epoch, the
+// agents follow it and a new event is applied exactly once.
+// Waits are bounded and poll the agents' stdout; nothing asserts on timing.
+#include <fcntl.h>
+#include <poll.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <memory>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "cadre/testing/dds_domain.hpp"
+
+extern char** environ;
+
+namespace {
+
+using namespace std::chrono_literals;
+
+constexpr auto kWait = 15s;
+
+// One child process: stdin and stdout are pipes, stderr goes to a file.
+class Child {
+ public:
+  Child(std::string name, std::vector<std::string> argv, const std::string& dir) : name_(std::move(name)) {
+    stderr_path_ = dir + "/" + name_ + ".stderr";
+    int in[2];
+    int out[2];
+    if (::pipe2(in, O_CLOEXEC) != 0 || ::pipe2(out, O_CLOEXEC) != 0) return;
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_adddup2(&fa, in[0], STDIN_FILENO);
+    posix_spawn_file_actions_adddup2(&fa, out[1], STDOUT_FILENO);
+    posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, stderr_path_.c_str(), O_WRONLY | O_CREAT | O_APPEND,
+                                     0644);
+    std::vector<char*> args;
+    for (auto& a : argv) args.push_back(a.data());
+    args.push_back(nullptr);
+    if (posix_spawn(&pid_, args[0], &fa, nullptr, args.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_destroy(&fa);
+    ::close(in[0]);
+    ::close(out[1]);
+    stdin_ = in[1];
+    stdout_ = out[0];
+    ::fcntl(stdout_, F_SETFL, ::fcntl(stdout_, F_GETFL) | O_NONBLOCK);
+  }
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+  ~Child() {
+    if (pid_ > 0 && !reaped_) {
+      ::kill(pid_, SIGCONT);
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+    if (stdin_ >= 0) ::close(stdin_);
+    if (stdout_ >= 0) ::close(stdout_);
+  }
+
+  [[nodiscard]] bool started() const { return pid_ > 0; }
+  [[nodiscard]] pid_t pid() const { return pid_; }
+  [[nodiscard]] const std::string& name() const { return name_; }
+  [[nodiscard]] const std::vector<std::string>& lines() const { return lines_; }
+
+  void send(const std::string& line) {
+    const std::string l = line + "\n";
+    ASSERT_EQ(::write(stdin_, l.data(), l.size()), static_cast<ssize_t>(l.size())) << name_;
+  }
+  void signal(int sig) const { ::kill(pid_, sig); }
+  void forget() { reaped_ = true; }  // the caller reaped it
+
+  void pump() {
+    char buf[4096];
+    while (true) {
+      const ssize_t n = ::read(stdout_, buf, sizeof buf);
+      if (n <= 0) break;
+      partial_.append(buf, static_cast<std::size_t>(n));
+    }
+    for (auto nl = partial_.find('\n'); nl != std::string::npos; nl = partial_.find('\n')) {
+      lines_.push_back(partial_.substr(0, nl));
+      partial_.erase(0, nl + 1);
+    }
+  }
+
+  // Waits (bounded) for the child to exit; its exit status, or -1 when it had to be killed.
+  int stop(int sig, std::chrono::milliseconds bound = 5s) {
+    if (pid_ <= 0 || reaped_) return -1;
+    ::kill(pid_, SIGCONT);
+    ::kill(pid_, sig);
+    const auto until = std::chrono::steady_clock::now() + bound;
+    int status = 0;
+    while (std::chrono::steady_clock::now() < until) {
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        reaped_ = true;
+        pump();
+        return status;
+      }
+      std::this_thread::sleep_for(20ms);
+    }
+    ::kill(pid_, SIGKILL);
+    ::waitpid(pid_, &status, 0);
+    reaped_ = true;
+    return -1;
+  }
+
+  // What this agent holds now: goal id -> goal class, replayed from its stdout.
+  [[nodiscard]] std::map<std::uint64_t, std::string> held() const {
+    std::map<std::uint64_t, std::string> h;
+    for (const auto& l : lines_) {
+      std::istringstream in{l};
+      std::string verb;
+      std::uint64_t goal = 0;
+      in >> verb >> goal;
+      if (verb == "assigned") {
+        std::string role, cls;
+        in >> role >> cls;
+        h[goal] = cls;
+      } else if (verb == "withdrawn") {
+        h.erase(goal);
+      }
+    }
+    return h;
+  }
+  [[nodiscard]] std::set<std::uint64_t> held_of(const std::string& cls) const {
+    std::set<std::uint64_t> s;
+    for (const auto& [g, c] : held()) {
+      if (c == cls) s.insert(g);
+    }
+    return s;
+  }
+  [[nodiscard]] std::uint64_t highest_epoch() const {
+    std::uint64_t e = 0;
+    for (const auto& l : lines_) {
+      if (l.rfind("epoch ", 0) == 0) e = std::max<std::uint64_t>(e, std::stoull(l.substr(6)));
+    }
+    return e;
+  }
+  [[nodiscard]] bool printed(const std::string& line) const {
+    for (const auto& l : lines_) {
+      if (l == line) return true;
+    }
+    return false;
+  }
+  [[nodiscard]] std::string stderr_text() const {
+    std::ifstream f{stderr_path_};
+    return std::string{std::istreambuf_iterator<char>{f}, {}};
+  }
+  [[nodiscard]] std::string dump() const {
+    std::string s = "---- " + name_ + " stdout:\n";
+    for (const auto& l : lines_) s += l + "\n";
+    s += "---- " + name_ + " stderr:\n";
+    std::ifstream f{stderr_path_};
+    s += std::string{std::istreambuf_iterator<char>{f}, {}};
+    return s;
+  }
+
+ private:
+  std::string name_;
+  std::string stderr_path_;
+  pid_t pid_ = -1;
+  bool reaped_ = false;
+  int stdin_ = -1;
+  int stdout_ = -1;
+  std::string partial_;
+  std::vector<std::string> lines_;
+};
+
+class ReorgdSystemTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::signal(SIGPIPE, SIG_IGN);
+    char tmpl[] = "/tmp/cadre-reorgd-system-XXXXXX";
+    ASSERT_NE(::mkdtemp(tmpl), nullptr);
+    dir_ = tmpl;
+    domain_ = cadre::testing::unique_domain_id();  // also sets CYCLONEDDS_URI to the loopback config
+    journal_ = dir_ + "/reorgd.db";
+  }
+  void TearDown() override {
+    // CADRE_TEST_DUMP=1 shows every child's output also when the test passes.
+    if (HasFailure() || std::getenv("CADRE_TEST_DUMP") != nullptr) {
+      for (const auto& c : children_) {
+        if (c) std::cerr << c->dump();
+      }
+    }
+    children_.clear();
+    std::string cmd = "rm -rf '" + dir_ + "'";
+    if (!HasFailure()) (void)std::system(cmd.c_str());
+  }
+
+  Child& spawn(const std::string& name, std::vector<std::string> argv) {
+    children_.push_back(std::make_unique<Child>(name, std::move(argv), dir_));
+    return *children_.back();
+  }
+  Child& spawn_reorgd(const std::string& name) {
+    return spawn(name, {CADRE_REORGD, "--org", std::string{CADRE_SOURCE_DIR} + "/config/organizations/ied.yaml",
+                        "--replica-id", "r1", "--strength", "10", "--journal", journal_, "--domain",
+                        std::to_string(domain_), "--grace-ms", "500"});
+  }
+  Child& spawn_agent(const std::string& id, const std::string& types, const std::string& possesses) {
+    return spawn(id, {CADRE_TEST_AGENT, "--id", id, "--types", types, "--possesses", possesses, "--domain",
+                      std::to_string(domain_), "--lease-ms", "500", "--resend-ms", "500"});
+  }
+
+  // Polls every child's stdout until `done` holds or kWait passes.
+  bool wait_for(const std::function<bool()>& done) {
+    const auto until = std::chrono::steady_clock::now() + kWait;
+    while (true) {
+      for (auto& c : children_) c->pump();
+      if (done()) return true;
+      if (std::chrono::steady_clock::now() > until) return false;
+      std::this_thread::sleep_for(50ms);
+    }
+  }
+
+  std::string dir_;
+  std::string journal_;
+  std::uint32_t domain_ = 0;
+  std::vector<std::unique_ptr<Child>> children_;
+};
+
+const std::string kLaptopCaps =
+    "Communication=1,UserInterface=1,AreaDivisionAlgorithm=1,HumanIdentificationDisplay=1";
+const std::string kPatrollerCaps = "Communication=1,Movement=1,SuspiciousObjectDetection=1";
+
+// Every goal of `goals` is held by exactly one of `agents`.
+bool covered_once(const std::set<std::uint64_t>& goals, const std::vector<Child*>& agents) {
+  std::map<std::uint64_t, int> holders;
+  for (const Child* a : agents) {
+    for (std::uint64_t g : a->held_of("PatrolArea")) ++holders[g];
+  }
+  for (std::uint64_t g : goals) {
+    if (holders[g] != 1) return false;
+  }
+  return true;
+}
+
+std::uint64_t the_one(const std::set<std::uint64_t>& s) { return s.size() == 1 ? *s.begin() : 0; }
+
+TEST_F(ReorgdSystemTest, GoalsMoveToSurvivorsAndSurviveARestartOfTheService) {
+  Child* reorgd = &spawn_reorgd("reorgd-1");
+  Child& laptop = spawn_agent("laptop", "Laptop", kLaptopCaps);
+  std::vector<Child*> patrollers;
+  for (const char* id : {"patroller-1", "patroller-2", "patroller-3"}) {
+    patrollers.push_back(&spawn_agent(id, "Patroller", kPatrollerCaps));
+  }
+  for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
+
+  // The initial trigger: InteractWithUser to the laptop; `monitor` makes it divide the area.
+  ASSERT_TRUE(wait_for([&] { return the_one(laptop.held_of("InteractWithUser")) != 0; }));
+  const std::uint64_t interact = the_one(laptop.held_of("InteractWithUser"));
+  laptop.send("event monitor " + std::to_string(interact) + " area=0,0;100,0;100,100;0,100");
+  ASSERT_TRUE(wait_for([&] { return the_one(laptop.held_of("DivideArea")) != 0; }));
+  const std::uint64_t divide = the_one(laptop.held_of("DivideArea"));
+  for (const char* area : {"A", "B", "C", "D", "E"}) {
+    laptop.send("event patrol " + std::to_string(divide) + " area_id=" + area + " area=" + "0,0;50,0;50,50;0,50");
+  }
+
+  // Five PatrolArea goals, each held by exactly one patroller.
+  std::set<std::uint64_t> areas;
+  ASSERT_TRUE(wait_for([&] {
+    areas.clear();
+    for (const Child* p : patrollers) {
+      for (std::uint64_t g : p->held_of("PatrolArea")) areas.insert(g);
+    }
+    return areas.size() == 5 && covered_once(areas, patrollers);
+  })) << "the five areas were not assigned across the patrollers";
+  ASSERT_TRUE(wait_for([&] { return laptop.printed("acked 6"); }));
+
+  // kill -9 the patroller with the most areas: they move to the two others.
+  auto most = [](std::vector<Child*> v) {
+    return *std::max_element(v.begin(), v.end(), [](const Child* a, const Child* b) {
+      return a->held_of("PatrolArea").size() < b->held_of("PatrolArea").size();
+    });
+  };
+  Child* killed = most(patrollers);
+  ASSERT_FALSE(killed->held_of("PatrolArea").empty());
+  killed->signal(SIGKILL);
+  std::vector<Child*> survivors;
+  for (Child* p : patrollers) {
+    if (p != killed) survivors.push_back(p);
+  }
+  ASSERT_TRUE(wait_for([&] { return covered_once(areas, survivors); }))
+      << killed->name() << "'s areas did not move to the survivors";
+
+  // SIGSTOP one of the survivors (it stops asserting liveliness): its areas move too.
+  Child* stopped = most(survivors);
+  ASSERT_FALSE(stopped->held_of("PatrolArea").empty());
+  stopped->signal(SIGSTOP);
+  Child* last = survivors[0] == stopped ? survivors[1] : survivors[0];
+  ASSERT_TRUE(wait_for([&] { return last->held_of("PatrolArea") == areas; }))
+      << stopped->name() << "'s areas did not move to " << last->name();
+
+  // kill -9 the service and restart it on the same journal: it resumes under a higher epoch.
+  const std::uint64_t epoch_before = std::max(laptop.highest_epoch(), last->highest_epoch());
+  ASSERT_GE(epoch_before, 1u);
+  reorgd->stop(SIGKILL);
+  reorgd = &spawn_reorgd("reorgd-2");
+  ASSERT_TRUE(reorgd->started());
+  ASSERT_TRUE(wait_for([&] {
+    return laptop.highest_epoch() > epoch_before && last->highest_epoch() > epoch_before;
+  })) << "the agents did not see the restarted service's epoch";
+  // The agents still follow: nothing was lost or moved by the restart.
+  EXPECT_EQ(last->held_of("PatrolArea"), areas);
+  EXPECT_EQ(the_one(laptop.held_of("InteractWithUser")), interact);
+  EXPECT_EQ(the_one(laptop.held_of("DivideArea")), divide);
+
+  // A new event after the restart is applied once (sequence 7) and assigned to the live patroller.
+  laptop.send("event patrol " + std::to_string(divide) + " area_id=F area=0,0;50,0;50,50;0,50");
+  ASSERT_TRUE(wait_for([&] { return last->held_of("PatrolArea").size() == 6 && laptop.printed("acked 7"); }))
+      << "the event raised after the restart was not applied";
+
+  // Everything still running stops cleanly on SIGTERM.
+  stopped->stop(SIGKILL);
+  for (Child* c : {reorgd, &laptop, last}) {
+    const int status = c->stop(SIGTERM);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << c->name() << " status " << status;
+  }
+}
+
+TEST_F(ReorgdSystemTest, AMissingOrganizationFileIsOneLineOnStderrAndExitCodeTwo) {
+  Child& reorgd = spawn("reorgd", {CADRE_REORGD, "--org", dir_ + "/no-such-org.yaml", "--replica-id", "r1",
+                                   "--journal", journal_, "--domain", std::to_string(domain_)});
+  ASSERT_TRUE(reorgd.started());
+  int status = 0;
+  ASSERT_EQ(::waitpid(reorgd.pid(), &status, 0), reorgd.pid());
+  reorgd.forget();
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  const std::string err = reorgd.stderr_text();
+  EXPECT_NE(err.find("no-such-org.yaml"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+}
+
+TEST_F(ReorgdSystemTest, AnAgentOfAnUnknownTypeIsLoggedAndIgnored) {
+  Child& reorgd = spawn_reorgd("reorgd");
+  Child& toaster = spawn_agent("toaster", "Toaster", "Communication=1");
+  Child& laptop = spawn_agent("laptop", "Laptop", kLaptopCaps);
+  ASSERT_TRUE(reorgd.started() && toaster.started() && laptop.started());
+  ASSERT_TRUE(wait_for([&] {
+    return reorgd.stderr_text().find("ignored agent state from 'toaster': unknown agent type 'Toaster'") !=
+           std::string::npos;
+  }));
+  // The service goes on without it: the laptop gets the initial goal.
+  ASSERT_TRUE(wait_for([&] { return the_one(laptop.held_of("InteractWithUser")) != 0; }));
+  EXPECT_TRUE(toaster.held().empty());
+  for (Child* c : {&reorgd, &toaster, &laptop}) {
+    const int status = c->stop(SIGTERM);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << c->name() << " status " << status;
+  }
+}
+
+}  // namespace
