@@ -151,6 +151,19 @@ TEST_F(Control, PossessesDegradeBelowThresholdMovesTheGoalWhenSomeoneIsBetter) {
   EXPECT_EQ(r->added[0].agent.value(), "r2");
 }
 
+TEST(ControlPolicies, BehaviouralPolicyOnAnEventClassFiresWhenTheEventOccurs) {
+  Organization org = patrol_org();
+  org.policies.behavioural.push_back({"monitor", "escalate", {}});
+  ControlComponent cc{org};
+  ASSERT_TRUE(cc.add_agent(make(cc.organization(), "laptop", "Laptop")));
+  ASSERT_TRUE(cc.start());
+  auto r = cc.apply(AppEvent{EventClassId{"monitor"}, {{"zone", std::string{"z"}}}, GoalId{2}});
+  ASSERT_TRUE(r);
+  ASSERT_FALSE(r->notices.empty());
+  EXPECT_EQ(r->notices[0].on, "monitor");
+  EXPECT_EQ(r->notices[0].action, "escalate");
+}
+
 TEST_F(Control, AchievedGoalIsWithdrawn) {
   patrols(1);
   GoalId divide = leaf("Divide");

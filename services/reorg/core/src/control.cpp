@@ -136,7 +136,11 @@ Result<ControlComponent::Plan> ControlComponent::plan(const Input& input) {
   };
   return std::visit(
       Overloaded{
-          [&](const AppEvent& e) -> Result<Plan> { return goal_changes(tree_->occurred(e)); },
+          [&](const AppEvent& e) -> Result<Plan> {
+            // Behavioural policies keyed by an event class fire when such an event occurs.
+            p.notices.emplace_back(e.cls.value(), fmt::format("event {}({}) from goal {}", e.cls, to_string(e.params), e.pursued));
+            return goal_changes(tree_->occurred(e));
+          },
           [&](const GoalAchieved& g) -> Result<Plan> { return goal_changes(tree_->achieved(g.goal)); },
           [&](const GoalFailed& g) -> Result<Plan> { return goal_changes(tree_->failed(g.goal)); },
           [&](const AgentJoined& j) -> Result<Plan> {
