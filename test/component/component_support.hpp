@@ -64,25 +64,48 @@ class ChildProcess {
   pid_t pid_ = -1;
 };
 
-// Waits (bounded) for the tracker to report `change` for `id`; other events are collected.
-inline std::optional<dds::LivenessEvent> wait_for_liveness(dds::LivelinessTracker& tracker, dds::Waitset& ws,
-                                                           dds::LivenessChange change, const std::string& id,
-                                                           std::vector<dds::LivenessEvent>* others = nullptr) {
-  const auto deadline = Clock::now() + kTimeout;
-  for (;;) {
-    for (auto& e : tracker.poll()) {
-      if (e.change == change && e.id == id) return e;
-      if (others != nullptr) others->push_back(e);
-    }
-    const auto now = Clock::now();
-    if (now >= deadline) return std::nullopt;
-    auto fired = ws.wait(std::chrono::duration_cast<dds::Duration>(deadline - now));
-    if (!fired) {
-      ADD_FAILURE() << fired.error().message;
-      return std::nullopt;
+// Every event of one tracker, in order, and a cursor: wait_for() returns the first matching
+// event after the cursor (waiting, bounded, for more) and moves the cursor past it, so no event
+// that arrived in the same batch is lost.
+class LivenessLog {
+ public:
+  LivenessLog(dds::LivelinessTracker& tracker, dds::Waitset& ws) : tracker_(&tracker), ws_(&ws) {}
+
+  std::optional<dds::LivenessEvent> wait_for(dds::LivenessChange change, const std::string& id) {
+    const auto deadline = Clock::now() + kTimeout;
+    for (;;) {
+      for (auto& e : tracker_->poll()) events_.push_back(std::move(e));
+      for (; cursor_ < events_.size(); ++cursor_) {
+        if (events_[cursor_].change == change && events_[cursor_].id == id) return events_[cursor_++];
+      }
+      const auto now = Clock::now();
+      if (now >= deadline) return std::nullopt;
+      auto fired = ws_->wait(std::chrono::duration_cast<dds::Duration>(deadline - now));
+      if (!fired) {
+        ADD_FAILURE() << fired.error().message;
+        return std::nullopt;
+      }
     }
   }
-}
+  // Skips what has been seen so far.
+  void skip() {
+    for (auto& e : tracker_->poll()) events_.push_back(std::move(e));
+    cursor_ = events_.size();
+  }
+  [[nodiscard]] std::string history() const {
+    std::string out;
+    for (const auto& e : events_) {
+      out += std::string{dds::to_string(e.change)} + " '" + e.id + "' " + std::to_string(e.publication) + "\n";
+    }
+    return out;
+  }
+
+ private:
+  dds::LivelinessTracker* tracker_;
+  dds::Waitset* ws_;
+  std::vector<dds::LivenessEvent> events_;
+  std::size_t cursor_ = 0;
+};
 
 // Waits (bounded) until pred() holds, re-checking whenever the waitset fires (or every 10 ms
 // when nothing is attached that could fire).

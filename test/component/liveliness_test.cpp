@@ -39,6 +39,8 @@ class Liveliness : public ::testing::Test {
     ws_.emplace(std::move(*ws));
   }
   void TearDown() override {
+    if (HasFailure() && log_) std::printf("liveliness events:\n%s", log_->history().c_str());
+    log_.reset();
     tracker_.reset();  // before the reader and participant it listens to
     reader_.reset();
     ws_.reset();
@@ -54,6 +56,7 @@ class Liveliness : public ::testing::Test {
     ASSERT_TRUE(tracker) << tracker.error().message;
     tracker_ = std::move(*tracker);
     ASSERT_TRUE(ws_->attach(tracker_->condition(), 7));
+    log_.emplace(*tracker_, *ws_);
   }
 
   std::vector<std::string> peer_args(const std::string& id, bool user_data = true) const {
@@ -63,9 +66,7 @@ class Liveliness : public ::testing::Test {
     return a;
   }
 
-  std::optional<LivenessEvent> wait_for(LivenessChange c, const std::string& id) {
-    return wait_for_liveness(*tracker_, *ws_, c, id, &others_);
-  }
+  std::optional<LivenessEvent> wait_for(LivenessChange c, const std::string& id) { return log_->wait_for(c, id); }
 
   const std::uint32_t domain_ = testing::unique_domain_id();
   const std::string topic_name_ = testing::unique_topic_name("cadre/agents");
@@ -74,7 +75,7 @@ class Liveliness : public ::testing::Test {
   std::optional<Waitset> ws_;
   std::optional<Reader<cadre_AgentState>> reader_;
   std::unique_ptr<LivelinessTracker> tracker_;
-  std::vector<LivenessEvent> others_;
+  std::optional<LivenessLog> log_;
 };
 
 TEST_F(Liveliness, AWriterProcessKilledWithSigkillIsReportedLostByItsId) {
@@ -84,6 +85,7 @@ TEST_F(Liveliness, AWriterProcessKilledWithSigkillIsReportedLostByItsId) {
   ASSERT_TRUE(seen) << "the peer never became alive";
   EXPECT_TRUE(tracker_->is_alive("robot-kill"));
 
+  log_->skip();  // only what follows the kill counts
   const auto t0 = Clock::now();
   ASSERT_TRUE(peer.signal(SIGKILL));
   auto lost = wait_for(LivenessChange::kLost, "robot-kill");
@@ -112,6 +114,7 @@ TEST_F(Liveliness, AWriterWithoutUserDataIsNamedByItsFirstSamplesKey) {
   ASSERT_EQ(key, std::optional<std::string>{"robot-anon"});
   ASSERT_TRUE(wait_for(LivenessChange::kSeen, "robot-anon"));
 
+  log_->skip();
   ASSERT_TRUE(peer.signal(SIGKILL));
   auto lost = wait_for(LivenessChange::kLost, "robot-anon");
   ASSERT_TRUE(lost);
@@ -124,6 +127,7 @@ TEST_F(Liveliness, AStoppedWriterProcessIsLostAndRegainedWhenContinued) {
   auto seen = wait_for(LivenessChange::kSeen, "robot-stop");
   ASSERT_TRUE(seen);
 
+  log_->skip();  // only what follows the stop counts
   const auto t0 = Clock::now();
   ASSERT_TRUE(peer.signal(SIGSTOP));
   auto lost = wait_for(LivenessChange::kLost, "robot-stop");
