@@ -17,20 +17,7 @@
 namespace cadre::reorg {
 namespace {
 
-Organization org() {
-  Organization o;
-  o.goals = testing::ModelBuilder{"Root"}
-                .goal("Root", Decomposition::kAnd, {"Watch", "Go"})
-                .leaf("Watch")
-                .leaf("Go", {{"n", ParamType::kInt}})
-                .event("go", {{"n", ParamType::kInt}})
-                .trigger("Watch", "Go", "go")
-                .build();
-  o.capabilities = {{CapabilityId{"move"}, "", {}}};
-  o.roles = {{RoleId{"Mover"}, {CapabilityId{"move"}}, {}, {{GoalClassId{"Go"}, 1.0}, {GoalClassId{"Watch"}, 1.0}}, RcfKind::kMean, "", {}}};
-  o.agent_types = {{AgentTypeId{"Robot"}, {{CapabilityId{"move"}, 1.0}}, "", {}}};
-  return o;
-}
+Organization org() { return testing::watch_and_go_org(); }
 
 ReplicaLog started() {
   ControlComponent cc{org()};

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "cadre/reorg/goal_model.hpp"
+#include "cadre/reorg/organization.hpp"
 
 namespace cadre::testing {
 
@@ -64,5 +65,25 @@ class ModelBuilder {
   reorg::GoalModel model_;
   int line_ = 1;
 };
+
+// Root = AND(Watch, Go(n)); event go(n) from Watch creates a Go; one role Mover (needs `move`)
+// achieves both; agent type Robot possesses move = 1. The smallest organization that
+// exercises triggers, assignment and reorganization.
+inline reorg::Organization watch_and_go_org() {
+  using namespace reorg;
+  Organization o;
+  o.goals = ModelBuilder{"Root"}
+                .goal("Root", Decomposition::kAnd, {"Watch", "Go"})
+                .leaf("Watch")
+                .leaf("Go", {{"n", ParamType::kInt}})
+                .event("go", {{"n", ParamType::kInt}})
+                .trigger("Watch", "Go", "go")
+                .build();
+  o.capabilities = {{CapabilityId{"move"}, "", {}}};
+  o.roles = {{RoleId{"Mover"}, {CapabilityId{"move"}}, {}, {{GoalClassId{"Go"}, 1.0}, {GoalClassId{"Watch"}, 1.0}},
+              RcfKind::kMean, "", {}}};
+  o.agent_types = {{AgentTypeId{"Robot"}, {{CapabilityId{"move"}, 1.0}}, "", {}}};
+  return o;
+}
 
 }  // namespace cadre::testing
