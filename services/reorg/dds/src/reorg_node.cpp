@@ -275,42 +275,30 @@ void ReorgNode::Impl::take_agents() {
 
 std::vector<Envelope> ReorgNode::Impl::take_inputs() {
   std::vector<Envelope> out;
-  while (true) {
-    auto loan = events_reader->take();
-    if (!loan) {
-      log(fmt::format("events: {}", loan.error().message));
-      break;
-    }
-    if (loan->empty()) break;
-    for (auto s : *loan) {
-      if (!s.valid()) continue;
-      auto m = wire::from_wire(s.data());
-      if (!m) {
-        log(fmt::format("ignored event {} from '{}': {}", s->seq, s->source_id != nullptr ? s->source_id : "",
-                        m.error().message));
-        continue;
+  // Events and commands are drained the same way: map each valid sample, log what is refused.
+  auto drain = [&](auto& reader, const char* what, auto sender_of) {
+    while (true) {
+      auto loan = reader->take();
+      if (!loan) {
+        log(fmt::format("{}s: {}", what, loan.error().message));
+        return;
       }
-      out.push_back(wire::to_envelope(*m));
-    }
-  }
-  while (true) {
-    auto loan = commands_reader->take();
-    if (!loan) {
-      log(fmt::format("commands: {}", loan.error().message));
-      break;
-    }
-    if (loan->empty()) break;
-    for (auto s : *loan) {
-      if (!s.valid()) continue;
-      auto m = wire::from_wire(s.data());
-      if (!m) {
-        log(fmt::format("ignored command {} from '{}': {}", s->seq, s->console_id != nullptr ? s->console_id : "",
-                        m.error().message));
-        continue;
+      if (loan->empty()) return;
+      for (auto s : *loan) {
+        if (!s.valid()) continue;
+        auto m = wire::from_wire(s.data());
+        if (!m) {
+          const char* sender = sender_of(s.data());
+          log(fmt::format("ignored {} {} from '{}': {}", what, s->seq, sender != nullptr ? sender : "",
+                          m.error().message));
+          continue;
+        }
+        out.push_back(wire::to_envelope(*m));
       }
-      out.push_back(wire::to_envelope(*m));
     }
-  }
+  };
+  drain(events_reader, "event", [](const auto& sample) { return sample.source_id; });
+  drain(commands_reader, "command", [](const auto& sample) { return sample.console_id; });
   return out;
 }
 
