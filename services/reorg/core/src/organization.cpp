@@ -72,7 +72,7 @@ double Organization::rcf(const Agent& agent, const Role& role) const {
     if (v <= 0.0) return 0.0;  // every kind: a missing required capability means "cannot play"
     sum += v;
     min = std::min(min, v);
-    log_sum += std::log(v);
+    if (role.rcf == RcfKind::kGeometricMean) log_sum += std::log(v);  // only that kind needs it
     auto w = role.weights.find(cap);
     const double weight = w == role.weights.end() ? 1.0 : w->second;
     weighted += weight * v;

@@ -24,6 +24,8 @@
 // lowers sum(load^2) (strictly), a contradiction. So the round at that L is exact without an
 // overflow arc. Usually the first L (mean load + 2) already suffices.
 //
+// Without binding capacities only arcs to each group's top agents are built (see build_stage1).
+//
 // Complexity: two NetworkSimplex runs on O(groups x agents + goals + agents) arcs; building the
 // groups is O(G log) and every per-goal step is linear.
 #include <algorithm>
