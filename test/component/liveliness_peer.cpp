@@ -1,9 +1,10 @@
 // A writer in another process, for the component tests (the test forks and execs it, then
 // kills, stops or continues it).
 //
-//   liveliness_peer agent <domain> <topic> <id> <lease_ms> <assert_ms> [no-user-data]
+//   liveliness_peer agent <domain> <topic> <id> <lease_ms> <assert_ms> <write_ms> [no-user-data]
 //     AgentState writer, MANUAL_BY_PARTICIPANT lease, autodispose off; writes its state once
-//     (key = id), then asserts the participant's liveliness every assert_ms.
+//     (key = id), then asserts the participant's liveliness every assert_ms and, if write_ms > 0,
+//     writes its state again (heartbeat + 1) every write_ms, as a bridge does.
 //   liveliness_peer owner <domain> <topic> <id> <strength> <write_ms>
 //     Assignment writer on an EXCLUSIVE topic with that strength (AUTOMATIC liveliness, 500 ms
 //     lease: long enough not to lapse on a loaded machine); writes goal 1 (agent_id = id)
@@ -44,7 +45,8 @@ int die(const std::string& what) {
 std::uint32_t to_u32(const char* s) { return static_cast<std::uint32_t>(std::strtoul(s, nullptr, 10)); }
 
 int run_agent(std::uint32_t domain, const std::string& topic_name, const std::string& id,
-              std::chrono::milliseconds lease, std::chrono::milliseconds assert_period, bool with_user_data) {
+              std::chrono::milliseconds lease, std::chrono::milliseconds assert_period,
+              std::chrono::milliseconds write_period, bool with_user_data) {
   // A long participant lease: a SIGSTOPped peer must lose only its writer's liveliness, not
   // its whole participant, so that SIGCONT brings the same writer back.
   cadre::dds::ParticipantOptions options;
@@ -67,9 +69,15 @@ int run_agent(std::uint32_t domain, const std::string& topic_name, const std::st
   s->status = cadre_AGENT_STATUS_READY;
   if (auto r = writer->write(*s); !r) return die(r.error().message);
 
-  const auto end = std::chrono::steady_clock::now() + kMaxLifetime;
-  while (std::chrono::steady_clock::now() < end) {
+  const auto start = std::chrono::steady_clock::now();
+  auto next_write = start + write_period;
+  while (std::chrono::steady_clock::now() < start + kMaxLifetime) {
     if (auto r = pp->assert_liveliness(); !r) return die(r.error().message);
+    if (write_period.count() > 0 && std::chrono::steady_clock::now() >= next_write) {
+      ++s->heartbeat;
+      if (auto r = writer->write(*s); !r) return die(r.error().message);
+      next_write += write_period;
+    }
     std::this_thread::sleep_for(assert_period);
   }
   return 0;
@@ -109,17 +117,18 @@ int run_owner(std::uint32_t domain, const std::string& topic_name, const std::st
 int main(int argc, char** argv) {
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);
   const std::string_view mode = argc > 1 ? argv[1] : "";
-  if (mode == "agent" && (argc == 7 || argc == 8)) {
-    const bool with_user_data = argc == 7;
+  if (mode == "agent" && (argc == 8 || argc == 9)) {
+    const bool with_user_data = argc == 8;
     return run_agent(to_u32(argv[2]), argv[3], argv[4], std::chrono::milliseconds{to_u32(argv[5])},
-                     std::chrono::milliseconds{to_u32(argv[6])}, with_user_data);
+                     std::chrono::milliseconds{to_u32(argv[6])}, std::chrono::milliseconds{to_u32(argv[7])},
+                     with_user_data);
   }
   if (mode == "owner" && argc == 7) {
     return run_owner(to_u32(argv[2]), argv[3], argv[4], static_cast<std::int32_t>(to_u32(argv[5])),
                      std::chrono::milliseconds{to_u32(argv[6])});
   }
   std::fprintf(stderr,
-               "usage: liveliness_peer agent <domain> <topic> <id> <lease_ms> <assert_ms> [no-user-data]\n"
+               "usage: liveliness_peer agent <domain> <topic> <id> <lease_ms> <assert_ms> <write_ms> [no-user-data]\n"
                "       liveliness_peer owner <domain> <topic> <id> <strength> <write_ms>\n");
   return 2;
 }

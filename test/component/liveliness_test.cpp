@@ -59,9 +59,10 @@ class Liveliness : public ::testing::Test {
     log_.emplace(*tracker_, *ws_);
   }
 
-  std::vector<std::string> peer_args(const std::string& id, bool user_data = true) const {
+  // write_ms 0: the peer only asserts its liveliness (after its first write).
+  std::vector<std::string> peer_args(const std::string& id, bool user_data = true, int write_ms = 0) const {
     std::vector<std::string> a{CADRE_LIVELINESS_PEER, "agent", std::to_string(domain_), topic_name_, id,
-                               std::to_string(kPeerLeaseMs), std::to_string(kPeerAssertMs)};
+                               std::to_string(kPeerLeaseMs), std::to_string(kPeerAssertMs), std::to_string(write_ms)};
     if (!user_data) a.emplace_back("no-user-data");
     return a;
   }
@@ -121,9 +122,13 @@ TEST_F(Liveliness, AWriterWithoutUserDataIsNamedByItsFirstSamplesKey) {
   EXPECT_EQ(tracker_->id_of(lost->publication), std::optional<std::string>{"robot-anon"});
 }
 
+// The peer also writes its state every 240 ms, as a bridge does: measured on Cyclone 0.10.2, a
+// MANUAL_BY_PARTICIPANT writer whose lease expired while its process was stopped is sometimes
+// (about 1 in 6 under CPU load) not reported alive again by dds_assert_liveliness alone, for as
+// long as we waited (30 s), while its next dds_write always brings it back.
 TEST_F(Liveliness, AStoppedWriterProcessIsLostAndRegainedWhenContinued) {
   start_tracking();
-  ChildProcess peer{peer_args("robot-stop")};
+  ChildProcess peer{peer_args("robot-stop", /*user_data=*/true, /*write_ms=*/240)};
   auto seen = wait_for(LivenessChange::kSeen, "robot-stop");
   ASSERT_TRUE(seen);
 
