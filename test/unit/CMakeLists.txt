@@ -7,6 +7,7 @@ cadre_add_test(NAME goal_model_test
 include(${CMAKE_CURRENT_SOURCE_DIR}/reorganizer_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/config_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/plan_tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/dds_tests.cmake OPTIONAL)
 
 cadre_add_test(NAME control_test SRCS control_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
 cadre_add_test(NAME codec_test SRCS codec_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)

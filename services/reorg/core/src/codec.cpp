@@ -187,7 +187,10 @@ json encode(const ControlState& s) {
 // --- decoding ---------------------------------------------------------------------------------
 Result<Value> decode_value(const json& j) {
   if (!j.is_object() || j.size() != 1) return fail(ErrorCode::kInvalidInput, "a value is an object with one typed key");
-  const auto& [kind, v] = *j.items().begin();
+  // Not a structured binding over items(): that proxy is a temporary (use after scope).
+  const auto it = j.begin();
+  const std::string& kind = it.key();
+  const json& v = it.value();
   if (kind == "bool" && v.is_boolean()) return Value{v.get<bool>()};
   if (kind == "int" && v.is_number_integer()) return Value{v.get<std::int64_t>()};
   if (kind == "real" && v.is_number()) {
