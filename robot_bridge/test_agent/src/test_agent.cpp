@@ -141,71 +141,57 @@ struct TestAgent::Impl {
   }
 
   void take_assignments() {
-    while (true) {
-      auto loan = assignments_reader->take();
-      if (!loan) {
-        out(fmt::format("error assignments: {}", loan.error().message));
-        return;
-      }
-      if (loan->empty()) return;
-      for (auto s : *loan) {
-        const std::uint64_t goal = s->goal_id;
-        if (!s.valid()) {
-          // Disposed: withdrawn. No writers: the primary died; its successor will say more.
-          if (s.instance_state() == cd::InstanceState::kDisposed && held.erase(goal) > 0) {
-            out(fmt::format("withdrawn {}", goal));
-          }
-          continue;
-        }
-        auto m = wire::from_wire(s.data());
-        if (!m) {
-          out(fmt::format("error ignored assignment: {}", m.error().message));
-          continue;
-        }
-        if (m->epoch < highest_epoch) continue;
-        if (m->epoch > highest_epoch) {
-          highest_epoch = m->epoch;
-          out(fmt::format("epoch {}", highest_epoch));
-        }
-        if (m->assignment.agent.value() == config.agent_id) {
-          Held h{m->assignment.role.value(), m->goal_class.value()};
-          auto it = held.find(goal);
-          if (it == held.end() || it->second.role != h.role) {
-            out(fmt::format("assigned {} {} {}", goal, h.role, h.cls));
-            held[goal] = std::move(h);
-          }
-        } else if (held.erase(goal) > 0) {
+    auto drained = assignments_reader->for_each_taken([&](auto s) {
+      const std::uint64_t goal = s->goal_id;
+      if (!s.valid()) {
+        // Disposed: withdrawn. No writers: the primary died; its successor will say more.
+        if (s.instance_state() == cd::InstanceState::kDisposed && held.erase(goal) > 0) {
           out(fmt::format("withdrawn {}", goal));
         }
+        return;
       }
-    }
+      auto m = wire::from_wire(s.data());
+      if (!m) {
+        out(fmt::format("error ignored assignment: {}", m.error().message));
+        return;
+      }
+      if (m->epoch < highest_epoch) return;
+      if (m->epoch > highest_epoch) {
+        highest_epoch = m->epoch;
+        out(fmt::format("epoch {}", highest_epoch));
+      }
+      if (m->assignment.agent.value() == config.agent_id) {
+        Held h{m->assignment.role.value(), m->goal_class.value()};
+        auto it = held.find(goal);
+        if (it == held.end() || it->second.role != h.role) {
+          out(fmt::format("assigned {} {} {}", goal, h.role, h.cls));
+          held[goal] = std::move(h);
+        }
+      } else if (held.erase(goal) > 0) {
+        out(fmt::format("withdrawn {}", goal));
+      }
+    });
+    if (!drained) out(fmt::format("error assignments: {}", drained.error().message));
   }
 
   void take_acks() {
-    while (true) {
-      auto loan = acks_reader->take();
-      if (!loan) {
-        out(fmt::format("error acks: {}", loan.error().message));
+    auto drained = acks_reader->for_each_taken([&](auto s) {
+      if (!s.valid()) return;
+      auto m = wire::from_wire(s.data());
+      if (!m) {
+        out(fmt::format("error ignored ack: {}", m.error().message));
         return;
       }
-      if (loan->empty()) return;
-      for (auto s : *loan) {
-        if (!s.valid()) continue;
-        auto m = wire::from_wire(s.data());
-        if (!m) {
-          out(fmt::format("error ignored ack: {}", m.error().message));
-          continue;
-        }
-        if (m->source.value() != source || m->applied <= acked) continue;
-        if (m->rejected_seq > acked) out(fmt::format("rejected {} {}", m->rejected_seq, m->rejected_reason));
-        acked = m->applied;
-        out(fmt::format("acked {}", acked));
-        for (auto it = unacked.begin(); it != unacked.end() && it->first <= acked;) {
-          (void)event_writer->unregister(*it->second.sample);  // nobody needs it any more
-          it = unacked.erase(it);
-        }
+      if (m->source.value() != source || m->applied <= acked) return;
+      if (m->rejected_seq > acked) out(fmt::format("rejected {} {}", m->rejected_seq, m->rejected_reason));
+      acked = m->applied;
+      out(fmt::format("acked {}", acked));
+      for (auto it = unacked.begin(); it != unacked.end() && it->first <= acked;) {
+        (void)event_writer->unregister(*it->second.sample);  // nobody needs it any more
+        it = unacked.erase(it);
       }
-    }
+    });
+    if (!drained) out(fmt::format("error acks: {}", drained.error().message));
   }
 };
 

@@ -245,57 +245,43 @@ void ReorgNode::Impl::take_agents() {
   for (const cd::LivenessEvent& e : agents_liveness->poll()) {
     log(fmt::format("agent '{}' liveliness {}", e.id, cd::to_string(e.change)));
   }
-  while (true) {
-    auto loan = agents_reader->take();
-    if (!loan) {
-      log(fmt::format("agents: {}", loan.error().message));
+  auto drained = agents_reader->for_each_taken([&](auto s) {
+    if (!s.valid()) return;  // no writers / disposed: liveliness says whether it is gone
+    auto m = wire::from_wire(s.data());
+    if (!m) {
+      const char* id = s->agent_id != nullptr ? s->agent_id : "";
+      log(fmt::format("ignored agent state from '{}': {}", id, m.error().message));
       return;
     }
-    if (loan->empty()) return;
-    for (auto s : *loan) {
-      if (!s.valid()) continue;  // no writers / disposed: liveliness says whether it is gone
-      auto m = wire::from_wire(s.data());
-      if (!m) {
-        const char* id = s->agent_id != nullptr ? s->agent_id : "";
-        log(fmt::format("ignored agent state from '{}': {}", id, m.error().message));
-        continue;
-      }
-      agents_liveness->note_sample(s.publication_handle(), m->agent.id.value());
-      // What the organization would reject is refused here, once per announcement: the service
-      // is level-triggered and would otherwise journal the same rejected join every iteration.
-      if (auto why = unfit(m->agent)) {
-        log(fmt::format("ignored agent state from '{}': {}", m->agent.id.value(), *why));
-        announced.erase(m->agent.id);
-        continue;
-      }
-      announced[m->agent.id] = std::move(m->agent);
+    agents_liveness->note_sample(s.publication_handle(), m->agent.id.value());
+    // What the organization would reject is refused here, once per announcement: the service
+    // is level-triggered and would otherwise journal the same rejected join every iteration.
+    if (auto why = unfit(m->agent)) {
+      log(fmt::format("ignored agent state from '{}': {}", m->agent.id.value(), *why));
+      announced.erase(m->agent.id);
+      return;
     }
-  }
+    announced[m->agent.id] = std::move(m->agent);
+  });
+  if (!drained) log(fmt::format("agents: {}", drained.error().message));
 }
 
 std::vector<Envelope> ReorgNode::Impl::take_inputs() {
   std::vector<Envelope> out;
   // Events and commands are drained the same way: map each valid sample, log what is refused.
   auto drain = [&](auto& reader, const char* what, auto sender_of) {
-    while (true) {
-      auto loan = reader->take();
-      if (!loan) {
-        log(fmt::format("{}s: {}", what, loan.error().message));
+    auto drained = reader->for_each_taken([&](auto s) {
+      if (!s.valid()) return;
+      auto m = wire::from_wire(s.data());
+      if (!m) {
+        const char* sender = sender_of(s.data());
+        log(fmt::format("ignored {} {} from '{}': {}", what, s->seq, sender != nullptr ? sender : "",
+                        m.error().message));
         return;
       }
-      if (loan->empty()) return;
-      for (auto s : *loan) {
-        if (!s.valid()) continue;
-        auto m = wire::from_wire(s.data());
-        if (!m) {
-          const char* sender = sender_of(s.data());
-          log(fmt::format("ignored {} {} from '{}': {}", what, s->seq, sender != nullptr ? sender : "",
-                          m.error().message));
-          continue;
-        }
-        out.push_back(wire::to_envelope(*m));
-      }
-    }
+      out.push_back(wire::to_envelope(*m));
+    });
+    if (!drained) log(fmt::format("{}s: {}", what, drained.error().message));
   };
   drain(events_reader, "event", [](const auto& sample) { return sample.source_id; });
   drain(commands_reader, "command", [](const auto& sample) { return sample.console_id; });
@@ -306,46 +292,32 @@ void ReorgNode::Impl::take_replicas() {
   for (const cd::LivenessEvent& e : replicas_liveness->poll()) {
     if (e.id != config.replica_id) log(fmt::format("replica '{}' liveliness {}", e.id, cd::to_string(e.change)));
   }
-  while (true) {
-    auto loan = replicas_reader->take();
-    if (!loan) {
-      log(fmt::format("replicas: {}", loan.error().message));
+  auto drained = replicas_reader->for_each_taken([&](auto s) {
+    if (!s.valid()) return;
+    auto m = wire::from_wire(s.data());
+    if (!m) {
+      log(fmt::format("ignored replica status: {}", m.error().message));
       return;
     }
-    if (loan->empty()) return;
-    for (auto s : *loan) {
-      if (!s.valid()) continue;
-      auto m = wire::from_wire(s.data());
-      if (!m) {
-        log(fmt::format("ignored replica status: {}", m.error().message));
-        continue;
-      }
-      if (m->replica.value() == config.replica_id) continue;
-      replicas_liveness->note_sample(s.publication_handle(), m->replica.value());
-      peers[m->replica.value()] =
-          ReplicaView{m->replica.value(), m->epoch, m->primary, m->last_index, m->strength, true};
-    }
-  }
+    if (m->replica.value() == config.replica_id) return;
+    replicas_liveness->note_sample(s.publication_handle(), m->replica.value());
+    peers[m->replica.value()] =
+        ReplicaView{m->replica.value(), m->epoch, m->primary, m->last_index, m->strength, true};
+  });
+  if (!drained) log(fmt::format("replicas: {}", drained.error().message));
 }
 
 void ReorgNode::Impl::take_log() {
-  while (true) {
-    auto loan = log_reader->take();
-    if (!loan) {
-      log(fmt::format("log: {}", loan.error().message));
+  auto drained = log_reader->for_each_taken([&](auto s) {
+    if (!s.valid()) return;
+    auto e = wire::from_wire(s.data());
+    if (!e) {
+      log(fmt::format("ignored log entry {}: {}", s->index, e.error().message));
       return;
     }
-    if (loan->empty()) return;
-    for (auto s : *loan) {
-      if (!s.valid()) continue;
-      auto e = wire::from_wire(s.data());
-      if (!e) {
-        log(fmt::format("ignored log entry {}: {}", s->index, e.error().message));
-        continue;
-      }
-      if (e->index > service->log().last_index()) pending_entries.emplace(e->index, std::move(*e));
-    }
-  }
+    if (e->index > service->log().last_index()) pending_entries.emplace(e->index, std::move(*e));
+  });
+  if (!drained) log(fmt::format("log: {}", drained.error().message));
 }
 
 Result<void> ReorgNode::Impl::publish(const ServiceOutput& out) {

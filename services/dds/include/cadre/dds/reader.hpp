@@ -128,6 +128,17 @@ class Reader {
                                      std::uint32_t mask = DDS_ANY_STATE) const {
     return loan_from(entity_.get(), true, max_samples, mask);
   }
+  // Takes until the reader is empty, calling fn(SampleRef<T>) for every sample (valid or not);
+  // returns the first take error. The one drain loop every program's main loop uses.
+  template <typename Fn>
+  [[nodiscard]] Result<void> for_each_taken(Fn&& fn) const {
+    while (true) {
+      auto loan = take();
+      if (!loan) return std::unexpected(std::move(loan.error()));
+      if (loan->empty()) return {};
+      for (auto s : *loan) fn(s);
+    }
+  }
   // Reads (leaves in the cache, marks read) up to max_samples samples matching `mask`.
   [[nodiscard]] Result<Loan<T>> read(std::size_t max_samples = kDefaultBatch,
                                      std::uint32_t mask = DDS_ANY_STATE) const {
