@@ -500,7 +500,7 @@ TEST(WireMappingRejects, AnAckRejectingBeyondItsWatermark) {
 }
 
 TEST(WireMappingRejects, AReplicaPrimaryFlagThatIsNotABoolean) {
-  auto s = to_wire(ReplicaStatusMessage{ReplicaId{"a"}, 1, true, 0, 0, 0, 10});
+  auto s = to_wire(ReplicaStatusMessage{ReplicaId{"a"}, 1, true, 0, 0, 0, 10, false});
   set_raw(s->primary, 7);
   expect_rejected(from_wire(*s), ErrorCode::kInvalidInput, "primary is not a boolean (7)");
 }

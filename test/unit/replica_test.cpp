@@ -124,7 +124,16 @@ TEST(Election, BackupWaitsForTheGracePeriodBeforeTakingOver) {
   EXPECT_EQ(decide(self, peers, false).what, What::kStay);
   auto d = decide(self, peers, true);
   EXPECT_EQ(d.what, What::kBecomePrimary);
-  EXPECT_EQ(d.epoch, 4u);
+  EXPECT_EQ(d.epoch, next_epoch(3, 5));
+}
+
+TEST(Election, EpochsOfOneTermDifferByStrengthAndRiseWithEachTerm) {
+  EXPECT_EQ(next_epoch(0, 5), kEpochSlots + 5);
+  EXPECT_EQ(next_epoch(0, 7), kEpochSlots + 7);
+  EXPECT_GT(next_epoch(next_epoch(0, 7), 5), next_epoch(0, 7));
+  EXPECT_GT(next_epoch(kEpochSlots + 900, 0), kEpochSlots + 900);
+  EXPECT_EQ(next_epoch(0, -3), kEpochSlots);                    // clamped into the slots
+  EXPECT_EQ(next_epoch(0, 100000), 2 * kEpochSlots - 1);
 }
 
 TEST(Election, TheBackupWithTheLongestLogTakesOver) {

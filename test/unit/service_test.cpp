@@ -69,7 +69,7 @@ TEST(ReorgService, ASingleReplicaBecomesPrimaryAfterTheGracePeriod) {
   ASSERT_TRUE(later);
   EXPECT_TRUE(later->primary);
   EXPECT_TRUE(later->took_over);
-  EXPECT_EQ(later->epoch, 1u);
+  EXPECT_EQ(later->epoch, next_epoch(0, 10));
   ASSERT_EQ(later->assignments.size(), 1u);  // laptop watches
   EXPECT_EQ(later->assignments[0].agent.value(), "laptop");
 }
@@ -83,7 +83,7 @@ TEST(ReorgService, AnnouncedAgentsJoinAndALostOneIsReplaced) {
   auto out = r.svc.step(ev);
   ASSERT_TRUE(out);
   ASSERT_EQ(out->acks.size(), 1u);
-  EXPECT_EQ(out->acks[0], (Ack{"bridge/laptop", 1, 1, 0, ""}));
+  EXPECT_EQ(out->acks[0], (Ack{"bridge/laptop", 1, next_epoch(0, 10), 0, ""}));
   const Assignment* go = find(r.svc, "Go");
   ASSERT_NE(go, nullptr);
   const std::string holder = go->agent.value();
@@ -175,7 +175,7 @@ TEST(ReorgService, BackupHoldsThePrimarysStateAndTakesOverWithoutLosingAnything)
   auto took = b.svc.step(sb);
   ASSERT_TRUE(took);
   EXPECT_TRUE(took->took_over);
-  EXPECT_EQ(took->epoch, 2u);
+  EXPECT_EQ(took->epoch, next_epoch(a.svc.epoch(), 5));
   EXPECT_EQ(took->assignments.size(), a.svc.log().control().assignments().size());
   // The laptop resends input 3 (it never saw the ack): acknowledged, not applied twice.
   sb.now_ms = 3100;
@@ -184,7 +184,7 @@ TEST(ReorgService, BackupHoldsThePrimarysStateAndTakesOverWithoutLosingAnything)
   ASSERT_TRUE(resent);
   ASSERT_EQ(resent->acks.size(), 1u);
   EXPECT_EQ(resent->acks[0].watermark, 3u);
-  EXPECT_EQ(resent->acks[0].epoch, 2u);
+  EXPECT_EQ(resent->acks[0].epoch, took->epoch);
   EXPECT_EQ(b.svc.log().control().goals().instances().size(), a.svc.log().control().goals().instances().size());
 }
 
@@ -205,6 +205,122 @@ TEST(ReorgService, APrimaryThatSeesAStrongerPrimaryOfTheSameEpochStepsDown) {
   auto still = a.svc.step(healed);
   ASSERT_TRUE(still);
   EXPECT_TRUE(still->primary);
+}
+
+ServiceStep go_event(std::int64_t now, const std::vector<Agent>& agents, std::uint64_t seq) {
+  ServiceStep s = with_agents(now, agents);
+  s.envelopes = {{"bridge/laptop", seq, AppEvent{EventClassId{"go"}, {{"n", static_cast<std::int64_t>(seq)}}, GoalId{2}}}};
+  return s;
+}
+
+// a primary, b a backup that has replayed nothing yet.
+struct Pair {
+  Replica a{"a", 10};
+  Replica b{"b", 5};
+  std::vector<Agent> agents{laptop(), robot("r1")};
+  Pair() {
+    boot(a, agents);
+    boot(b, agents);
+    ServiceStep s = with_agents(1000, agents);
+    ReplicaView bv = b.svc.status();
+    s.peers = {bv};
+    EXPECT_TRUE(a.svc.step(s));
+    EXPECT_TRUE(a.svc.primary());
+  }
+};
+
+TEST(ReorgService, AnAckWaitsUntilEveryLiveBackupHasTheEntry) {
+  Pair p;
+  ServiceStep ev = go_event(1100, p.agents, 1);
+  ReplicaView behind = p.b.svc.status();
+  ev.peers = {behind};
+  auto held = p.a.svc.step(ev);
+  ASSERT_TRUE(held);
+  EXPECT_TRUE(held->acks.empty()) << "acknowledged before the backup had the entry";
+  ASSERT_FALSE(held->replicate.empty());
+  // The backup reports the primary's index: the ack goes out.
+  ServiceStep later = with_agents(1200, p.agents);
+  ReplicaView caught_up = behind;
+  caught_up.last_index = p.a.svc.log().last_index();
+  later.peers = {caught_up};
+  auto released = p.a.svc.step(later);
+  ASSERT_TRUE(released);
+  ASSERT_EQ(released->acks.size(), 1u);
+  EXPECT_EQ(released->acks[0].source, "bridge/laptop");
+  EXPECT_EQ(released->acks[0].watermark, 1u);
+}
+
+TEST(ReorgService, ABackupThatStaysBehindStopsHoldingAcksBackAfterTheSyncTimeout) {
+  Pair p;
+  ReplicaView stuck = p.b.svc.status();
+  ServiceStep ev = go_event(1100, p.agents, 1);
+  ev.peers = {stuck};
+  auto first = p.a.svc.step(ev);
+  ASSERT_TRUE(first);
+  EXPECT_TRUE(first->acks.empty());
+  ServiceStep later = with_agents(1100 + 2000, p.agents);  // sync_timeout_ms is 2000 by default
+  later.peers = {stuck};
+  auto out = p.a.svc.step(later);
+  ASSERT_TRUE(out);
+  ASSERT_EQ(out->acks.size(), 1u);
+  EXPECT_EQ(out->acks[0].watermark, 1u);
+  bool logged = false;
+  for (const auto& l : out->log) logged = logged || l.find("backup b is not in step") != std::string::npos;
+  EXPECT_TRUE(logged);
+  // A dead backup holds nothing back at all.
+  ReplicaView dead = stuck;
+  dead.alive = false;
+  ServiceStep ev2 = go_event(3200, p.agents, 2);
+  ev2.peers = {dead};
+  auto o2 = p.a.svc.step(ev2);
+  ASSERT_TRUE(o2);
+  ASSERT_EQ(o2->acks.size(), 1u);
+  EXPECT_EQ(o2->acks[0].watermark, 2u);
+}
+
+TEST(ReorgService, APrimaryThatStepsDownAfterAPartitionResynchronizesFromTheWinnersSnapshot) {
+  Replica a{"a", 10};
+  Replica b{"b", 5};
+  auto agents = std::vector<Agent>{laptop(), robot("r1")};
+  boot(a, agents);
+  boot(b, agents);
+  // Partitioned: each becomes primary and orders different inputs.
+  ASSERT_TRUE(a.svc.step(with_agents(1000, agents)));
+  ASSERT_TRUE(b.svc.step(with_agents(1000, agents)));
+  ASSERT_NE(a.svc.epoch(), b.svc.epoch()) << "two primaries of one term must not share an epoch";
+  ASSERT_TRUE(a.svc.step(go_event(1100, agents, 1)));
+  ASSERT_TRUE(b.svc.step(go_event(1100, agents, 1)));
+  ServiceStep b2 = go_event(1150, agents, 2);
+  ASSERT_TRUE(b.svc.step(b2));
+  // Healed: a (higher epoch: higher strength in the same term) stays; b steps down.
+  ServiceStep healed = with_agents(1200, agents);
+  healed.peers = {a.svc.status()};
+  auto down = b.svc.step(healed);
+  ASSERT_TRUE(down);
+  EXPECT_FALSE(down->primary);
+  EXPECT_TRUE(b.svc.status().needs_snapshot);
+  // Entries alone are not replayed onto a diverged log.
+  ServiceStep entries = with_agents(1300, agents);
+  entries.peers = {a.svc.status()};
+  entries.entries = a.svc.log().entries_after(0);
+  ASSERT_TRUE(b.svc.step(entries));
+  EXPECT_TRUE(b.svc.status().needs_snapshot);
+  // The primary sees the request and sends its snapshot; b installs it and holds a's state.
+  ServiceStep at_a = with_agents(1300, agents);
+  at_a.peers = {b.svc.status()};
+  auto oa = a.svc.step(at_a);
+  ASSERT_TRUE(oa);
+  EXPECT_TRUE(oa->send_snapshot);
+  ServiceStep snap = with_agents(1400, agents);
+  snap.peers = {a.svc.status()};
+  snap.snapshot = a.svc.log().snapshot();
+  snap.snapshot_epoch = a.svc.epoch();
+  ASSERT_TRUE(b.svc.step(snap));
+  EXPECT_FALSE(b.svc.status().needs_snapshot);
+  EXPECT_EQ(b.svc.log().last_index(), a.svc.log().last_index());
+  EXPECT_EQ(encode(b.svc.log().control().state()), encode(a.svc.log().control().state()));
+  EXPECT_EQ(b.svc.log().watermark("bridge/laptop"), 1u);
+  EXPECT_EQ(b.journal.load()->snapshot->last_index, a.svc.log().last_index());
 }
 
 TEST(ReorgService, NothingIsAcknowledgedWhenTheJournalFails) {

@@ -119,6 +119,7 @@ struct TestAgent::Impl {
   struct Held {
     std::string role;
     std::string cls;
+    std::uint64_t epoch = 0;
   };
   std::map<std::uint64_t, Held> held;  // goal id -> what this agent pursues
   std::uint64_t highest_epoch = 0;
@@ -161,17 +162,28 @@ struct TestAgent::Impl {
         out(fmt::format("epoch {}", highest_epoch));
       }
       if (m->assignment.agent.value() == config.agent_id) {
-        Held h{m->assignment.role.value(), m->goal_class.value()};
+        Held h{m->assignment.role.value(), m->goal_class.value(), m->epoch};
         auto it = held.find(goal);
         if (it == held.end() || it->second.role != h.role) {
           out(fmt::format("assigned {} {} {}", goal, h.role, h.cls));
-          held[goal] = std::move(h);
         }
+        held[goal] = std::move(h);
       } else if (held.erase(goal) > 0) {
         out(fmt::format("withdrawn {}", goal));
       }
     });
     if (!drained) out(fmt::format("error assignments: {}", drained.error().message));
+    // Never two epochs at once: what the newest primary did not (re)assign in this batch is
+    // dropped. A take-over writes every assignment at once, so what it still holds comes back
+    // in the same batch, usually; if not, the goal is withdrawn and assigned again.
+    for (auto it = held.begin(); it != held.end();) {
+      if (it->second.epoch < highest_epoch) {
+        out(fmt::format("withdrawn {}", it->first));
+        it = held.erase(it);
+      } else {
+        ++it;
+      }
+    }
   }
 
   void take_acks() {

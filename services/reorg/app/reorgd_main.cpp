@@ -23,15 +23,16 @@ extern "C" void on_signal(int) { g_stop.store(true); }
 int main(int argc, char** argv) {
   std::string org_path, team_path, replica_id, journal;
   std::int32_t strength = 10;
-  std::int64_t lease_ms = 500, grace_ms = 1000;
+  std::int64_t lease_ms = 500, grace_ms = 1000, sync_timeout_ms = 2000;
   std::uint32_t domain = 0;
   CLI::App app{"cadre-reorgd: one replica of the reorganization service (goal reasoning, organization model,\n"
                "reorganization, organizational reasoning) on Cyclone DDS. Its state lives in the journal."};
   app.add_option("--org", org_path, "organization file (YAML, config/README.md)")->required();
   app.add_option("--team", team_path, "team file: agents known before they announce themselves (YAML)");
   app.add_option("--replica-id", replica_id, "this replica's id (unique in the team)")->required();
-  app.add_option("--strength", strength, "ownership strength on goals, assignments and acks")
-      ->capture_default_str();
+  app.add_option("--strength", strength,
+                 "election rank and epoch slot, 0..1023, distinct per replica (higher wins a tie)")
+      ->capture_default_str()->check(CLI::Range(0, 1023));
   app.add_option("--lease-ms", lease_ms, "liveliness lease of this replica (asserted every lease/5)")
       ->capture_default_str()->check(CLI::Range(std::int64_t{10}, std::int64_t{3600000}));
   app.add_option("--journal", journal, "SQLite journal file; created when missing, recovered otherwise")
@@ -39,6 +40,9 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain id (the Cyclone config comes from CYCLONEDDS_URI)")
       ->capture_default_str()->check(CLI::Range(0u, 232u));
   app.add_option("--grace-ms", grace_ms, "take over as primary after this long without a live primary")
+      ->capture_default_str()->check(CLI::Range(std::int64_t{0}, std::int64_t{3600000}));
+  app.add_option("--sync-timeout-ms", sync_timeout_ms,
+                 "primary: acks wait for every live backup to have the input, at most this long per backup")
       ->capture_default_str()->check(CLI::Range(std::int64_t{0}, std::int64_t{3600000}));
   app.footer("Exit codes: 0 stopped by SIGTERM/SIGINT, 1 DDS or journal failure while running,\n"
              "2 bad flags or config, or it could not start (journal unreadable, DDS participant failed).\n"
@@ -70,6 +74,7 @@ int main(int argc, char** argv) {
   config.strength = strength;
   config.lease_ms = lease_ms;
   config.grace_ms = grace_ms;
+  config.sync_timeout_ms = sync_timeout_ms;
   config.journal_path = journal;
   config.domain_id = domain;
 

@@ -140,6 +140,11 @@ Result<ReplicaLog> ReplicaLog::restore(const Organization& org, Snapshot s) {
 
 // --- election -------------------------------------------------------------------------------
 
+std::uint64_t next_epoch(std::uint64_t highest_seen, std::int32_t strength) {
+  const auto slot = static_cast<std::uint64_t>(std::clamp<std::int64_t>(strength, 0, static_cast<std::int64_t>(kEpochSlots) - 1));
+  return (highest_seen / kEpochSlots + 1) * kEpochSlots + slot;
+}
+
 ElectionDecision decide(const ReplicaView& self, const std::vector<ReplicaView>& peers, bool grace_elapsed) {
   auto rank = [](const ReplicaView& v) { return std::tie(v.epoch, v.strength, v.id); };
   std::uint64_t max_epoch = self.epoch;
@@ -175,7 +180,7 @@ ElectionDecision decide(const ReplicaView& self, const std::vector<ReplicaView>&
   }
   if (best == &self) {
     d.what = ElectionDecision::What::kBecomePrimary;
-    d.epoch = max_epoch + 1;
+    d.epoch = next_epoch(max_epoch, self.strength);
     d.leader = self.id;
   } else {
     d.leader = best->id;

@@ -11,7 +11,7 @@ ReorgService::ReorgService(ServiceConfig config, Organization org, ReplicaLog lo
     : config_(std::move(config)), org_(std::move(org)), log_(std::move(log)), journal_(journal), epoch_(epoch) {}
 
 ReplicaView ReorgService::status() const {
-  return {config_.replica_id, epoch_, primary_, log_.last_index(), config_.strength, true};
+  return {config_.replica_id, epoch_, primary_, log_.last_index(), config_.strength, true, needs_snapshot_};
 }
 
 void ReorgService::elect(const ServiceStep& in, ServiceOutput& out) {
@@ -35,7 +35,12 @@ void ReorgService::elect(const ServiceStep& in, ServiceOutput& out) {
   } else if (d.what == ElectionDecision::What::kStepDown) {
     primary_ = false;
     epoch_ = std::max(epoch_, d.epoch);
-    out.log.push_back(fmt::format("replica {} steps down: {} is primary in epoch {}", config_.replica_id, d.leader, d.epoch));
+    // What it ordered on its own since the partition is not in the winner's log: its state is
+    // replaced by the winner's snapshot, and acks it still held back are never sent.
+    needs_snapshot_ = true;
+    held_acks_.clear();
+    out.log.push_back(fmt::format("replica {} steps down: {} is primary in epoch {}; waiting for its snapshot",
+                                  config_.replica_id, d.leader, d.epoch));
   } else if (!primary_ && d.epoch > epoch_) {
     epoch_ = d.epoch;
   }
@@ -55,21 +60,26 @@ Result<ServiceOutput> ReorgService::step(const ServiceStep& in) {
 }
 
 Result<void> ReorgService::as_backup(const ServiceStep& in, ServiceOutput& out) {
-  if (in.snapshot && in.snapshot->last_index > log_.last_index()) {
+  const bool wanted = in.snapshot && in.snapshot_epoch >= epoch_ &&
+                      (needs_snapshot_ || in.snapshot->last_index > log_.last_index());
+  if (wanted) {
     auto restored = ReplicaLog::restore(org_, *in.snapshot);
     if (!restored) return std::unexpected(restored.error());
     log_ = std::move(*restored);
     epoch_ = std::max(epoch_, in.snapshot_epoch);
+    needs_snapshot_ = false;
     if (auto ok = journal_.save_snapshot(log_.snapshot(), epoch_); !ok) return ok;
     out.log.push_back(fmt::format("installed the primary's snapshot at log index {}", log_.last_index()));
   }
   std::vector<LogEntry> applied;
+  if (needs_snapshot_) return {};
   for (const auto& e : in.entries) {
     if (e.index <= log_.last_index()) continue;  // already have it
     if (e.epoch < epoch_) continue;              // from a primary that has been superseded
     auto r = log_.replay(e);
     if (!r) {
       out.log.push_back(fmt::format("cannot replay entry {}: {}; waiting for a snapshot", e.index, r.error().message));
+      needs_snapshot_ = true;
       break;
     }
     applied.push_back(e);
@@ -131,14 +141,17 @@ Result<void> ReorgService::as_primary(const ServiceStep& in, ServiceOutput& out)
       out.log.push_back(fmt::format("rejected input {} from '{}': {}", e.seq, e.source, r.reason));
     }
   }
-  // Durable before anyone hears of it.
+  // Durable before anyone hears of it; acknowledged once the backups have it too.
   if (auto ok = journal_.append(out.replicate); !ok) return ok;
   for (auto& [source, ack] : acks) {
-    if (source.rfind("reorgd/", 0) != 0) out.acks.push_back(std::move(ack));
+    if (source.rfind("reorgd/", 0) != 0) held_acks_.push_back({std::move(ack), log_.last_index()});
   }
-  // Backups that lag beyond what the tail holds need the whole state.
+  release_acks(in, out);
+  // Backups that lag beyond what the tail holds, or whose log diverged, need the whole state.
   for (const auto& p : in.peers) {
-    if (p.alive && !p.primary && p.last_index < log_.last_index() && log_.entries_after(p.last_index).empty()) {
+    if (!p.alive || p.primary) continue;
+    if (p.needs_snapshot ||
+        (p.last_index < log_.last_index() && log_.entries_after(p.last_index).empty())) {
       out.send_snapshot = true;
     }
   }
@@ -152,6 +165,54 @@ Result<void> ReorgService::as_primary(const ServiceStep& in, ServiceOutput& out)
   }
   publish_changes(out, out.took_over);
   return {};
+}
+
+void ReorgService::release_acks(const ServiceStep& in, ServiceOutput& out) {
+  if (held_acks_.empty()) return;
+  // The highest index every live backup in step has; a backup that lags an ack for longer than
+  // sync_timeout_ms, or waits for a snapshot, is left out until it is back in step.
+  std::uint64_t confirmed = log_.last_index();
+  for (const auto& p : in.peers) {
+    if (p.id == config_.replica_id || p.primary) continue;
+    const bool in_step = p.alive && !p.needs_snapshot && p.last_index >= held_acks_.front().index;
+    if (!p.alive) {
+      behind_since_.erase(p.id);
+      excluded_.erase(p.id);
+      continue;
+    }
+    if (in_step) {
+      behind_since_.erase(p.id);
+      if (excluded_.erase(p.id) != 0) out.log.push_back(fmt::format("backup {} is in step again", p.id));
+    } else if (!behind_since_.contains(p.id)) {
+      behind_since_[p.id] = in.now_ms;
+    }
+    const bool late = p.needs_snapshot || (behind_since_.contains(p.id) &&
+                                           in.now_ms - behind_since_.at(p.id) >= config_.sync_timeout_ms);
+    if (late) {
+      if (excluded_.insert(p.id).second) {
+        out.log.push_back(fmt::format("backup {} is not in step (log index {}, needs snapshot: {}); acks no longer "
+                                      "wait for it",
+                                      p.id, p.last_index, p.needs_snapshot));
+      }
+      continue;
+    }
+    confirmed = std::min(confirmed, p.last_index);
+  }
+  std::map<std::string, Ack> merged;
+  while (!held_acks_.empty() && held_acks_.front().index <= confirmed) {
+    Ack& a = held_acks_.front().ack;
+    auto [it, fresh] = merged.try_emplace(a.source, a);
+    if (!fresh) {
+      it->second.watermark = std::max(it->second.watermark, a.watermark);
+      it->second.epoch = a.epoch;
+      if (a.rejected_seq != 0) {
+        it->second.rejected_seq = a.rejected_seq;
+        it->second.reason = a.reason;
+      }
+    }
+    held_acks_.pop_front();
+  }
+  for (auto& [source, ack] : merged) out.acks.push_back(std::move(ack));
 }
 
 void ReorgService::publish_changes(ServiceOutput& out, bool everything) {

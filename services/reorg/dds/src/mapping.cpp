@@ -745,6 +745,7 @@ OwnedSample<cadre_ReplicaStatus> to_wire(const ReplicaStatusMessage& m) {
   s->applied_digest = m.applied_digest;
   s->state_digest = m.state_digest;
   s->strength = m.strength;
+  s->needs_snapshot = m.needs_snapshot;
   return s;
 }
 
@@ -752,8 +753,9 @@ Result<ReplicaStatusMessage> from_wire(const cadre_ReplicaStatus& w) {
   const std::string head = fmt::format("replica status '{}'", key_text(view(w.replica_id)));
   CADRE_WIRE_GET(replica, id_field(w.replica_id, "replica_id"), head);
   CADRE_WIRE_GET(primary, bool_field(w.primary, "primary"), head);
+  CADRE_WIRE_GET(needs_snapshot, bool_field(w.needs_snapshot, "needs_snapshot"), head);
   return ReplicaStatusMessage{ReplicaId{replica}, w.epoch, primary, w.last_index,
-                              w.applied_digest, w.state_digest, w.strength};
+                              w.applied_digest, w.state_digest, w.strength, needs_snapshot};
 }
 
 // --- replication --------------------------------------------------------------------------------

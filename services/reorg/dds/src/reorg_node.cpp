@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <climits>
+#include <deque>
 #include <cstdio>
 #include <set>
 #include <utility>
@@ -54,17 +56,24 @@ struct ReorgNode::Impl {
   std::optional<cd::Topic<cadre_Ack>> acks_topic;
   std::optional<cd::Topic<cadre_ReplicaStatus>> replicas_topic;
   std::optional<cd::Topic<cadre_LogEntry>> log_topic;
+  std::optional<cd::Topic<cadre_Snapshot>> snapshots_topic;
 
   std::optional<cd::Reader<cadre_AgentState>> agents_reader;
   std::optional<cd::Reader<cadre_Event>> events_reader;
   std::optional<cd::Reader<cadre_OperatorCommand>> commands_reader;
   std::optional<cd::Reader<cadre_ReplicaStatus>> replicas_reader;
   std::optional<cd::Reader<cadre_LogEntry>> log_reader;
+  std::optional<cd::Reader<cadre_Snapshot>> snapshots_reader;
+  // Goals, assignments, acks and snapshots are written only by the primary, through writers it
+  // creates when it takes over, with ownership strength = its epoch: the newest primary always
+  // owns every instance it writes, and a replica that steps down deletes them (open_owned).
   std::optional<cd::Writer<cadre_GoalInstance>> goals_writer;
   std::optional<cd::Writer<cadre_Assignment>> assignments_writer;
   std::optional<cd::Writer<cadre_Ack>> acks_writer;
   std::optional<cd::Writer<cadre_ReplicaStatus>> status_writer;
   std::optional<cd::Writer<cadre_LogEntry>> log_writer;
+  std::optional<cd::Writer<cadre_Snapshot>> snapshots_writer;
+  std::uint64_t owned_epoch = 0;  // the epoch the owned writers were created for (0: none)
 
   std::unique_ptr<cd::LivelinessTracker> agents_liveness;
   std::unique_ptr<cd::LivelinessTracker> replicas_liveness;
@@ -74,12 +83,9 @@ struct ReorgNode::Impl {
   std::map<AgentId, Agent> announced;                // latest valid state per agent
   std::map<std::string, ReplicaView> peers;          // other replicas, last status
   std::map<std::uint64_t, LogEntry> pending_entries; // from the primary, by index
-  // What this primary publishes, re-written every republish_ms: EXCLUSIVE ownership does not
-  // back-fill, so a reader that still credits a dead primary's writer (same strength, lower
-  // GUID) until its lease expires would otherwise never get the unchanged instances.
-  std::map<GoalId, wire::GoalMessage> live_goals;
-  std::map<GoalId, wire::AssignmentMessage> live_assignments;
-  std::int64_t last_republish_ms = 0;
+  std::optional<wire::SnapshotMessage> pending_snapshot;  // the newest from a primary
+  std::deque<std::uint64_t> written_log;             // log instances this primary still maintains
+  std::int64_t last_snapshot_sent_ms = -1000000;
   std::optional<wire::ReplicaStatusMessage> last_status;
   std::int64_t last_assert_ms = 0;
   std::int64_t last_status_ms = 0;
@@ -96,8 +102,14 @@ struct ReorgNode::Impl {
   std::vector<Envelope> take_inputs();
   void take_replicas();
   void take_log();
+  void take_snapshots();
+  static constexpr std::size_t kKeptLogInstances = 4096;
+  Result<void> open_owned(std::uint64_t epoch);
+  void close_owned();
   Result<void> publish(const ServiceOutput& out);
-  Result<void> republish();
+  Result<void> forget_replicated_log();
+  Result<void> forget_log();  // after stepping down: its entries are not the log any more
+  Result<void> send_snapshot();
   // Every kSnapshotEvery entries the journal gets a snapshot, so that recovery stays short.
   static constexpr std::uint64_t kSnapshotEvery = 1000;
   std::uint64_t snapshot_index = 0;
@@ -111,7 +123,7 @@ Result<void> ReorgNode::Impl::recover_or_start() {
   journal = std::move(*j);
   auto loaded = journal->load();
   if (!loaded) return fail(loaded.error().code, "journal {}: {}", config.journal_path, loaded.error().message);
-  ServiceConfig sc{config.replica_id, config.strength, config.grace_ms};
+  ServiceConfig sc{config.replica_id, config.strength, config.grace_ms, config.sync_timeout_ms};
   if (loaded->snapshot) {
     const std::uint64_t epoch = loaded->epoch;
     const std::size_t entries = loaded->entries.size();
@@ -176,6 +188,8 @@ Result<void> ReorgNode::Impl::create_entities() {
                                                                            cd::profiles::state_topic()));
   CADRE_TRY_EMPLACE(log_topic,
                     cd::Topic<cadre_LogEntry>::create(p, cd::kLogTopic, cadre_LogEntry_desc, cd::profiles::queue_topic()));
+  CADRE_TRY_EMPLACE(snapshots_topic, cd::Topic<cadre_Snapshot>::create(p, cd::kSnapshotsTopic, cadre_Snapshot_desc,
+                                                                       cd::profiles::owned_topic()));
 
   CADRE_TRY_EMPLACE(agents_reader, cd::Reader<cadre_AgentState>::create(p, *agents_topic));
   {
@@ -192,11 +206,8 @@ Result<void> ReorgNode::Impl::create_entities() {
     replicas_liveness = std::move(*t);
   }
   CADRE_TRY_EMPLACE(log_reader, cd::Reader<cadre_LogEntry>::create(p, *log_topic));
+  CADRE_TRY_EMPLACE(snapshots_reader, cd::Reader<cadre_Snapshot>::create(p, *snapshots_topic));
 
-  const auto owned = cd::profiles::replica_writer(config.replica_id, config.strength);
-  CADRE_TRY_EMPLACE(goals_writer, cd::Writer<cadre_GoalInstance>::create(p, *goals_topic, owned));
-  CADRE_TRY_EMPLACE(assignments_writer, cd::Writer<cadre_Assignment>::create(p, *assignments_topic, owned));
-  CADRE_TRY_EMPLACE(acks_writer, cd::Writer<cadre_Ack>::create(p, *acks_topic, owned));
   CADRE_TRY_EMPLACE(log_writer, cd::Writer<cadre_LogEntry>::create(p, *log_topic,
                                                                     cd::profiles::sender_writer("reorgd/" + config.replica_id)));
   CADRE_TRY_EMPLACE(status_writer, cd::Writer<cadre_ReplicaStatus>::create(
@@ -207,7 +218,7 @@ Result<void> ReorgNode::Impl::create_entities() {
   if (!ws) return fail(ws.error().code, "waitset: {}", ws.error().message);
   waitset.emplace(std::move(*ws));
   for (dds_entity_t rd : {agents_reader->handle(), events_reader->handle(), commands_reader->handle(),
-                          replicas_reader->handle(), log_reader->handle()}) {
+                          replicas_reader->handle(), log_reader->handle(), snapshots_reader->handle()}) {
     auto rc = cd::ReadCondition::create(rd);
     if (!rc) return fail(rc.error().code, "read condition: {}", rc.error().message);
     conditions.push_back(std::move(*rc));
@@ -320,13 +331,101 @@ void ReorgNode::Impl::take_log() {
   if (!drained) log(fmt::format("log: {}", drained.error().message));
 }
 
+void ReorgNode::Impl::take_snapshots() {
+  auto drained = snapshots_reader->for_each_taken([&](auto s) {
+    if (!s.valid()) return;
+    auto m = wire::from_wire(s.data());
+    if (!m) {
+      log(fmt::format("ignored snapshot: {}", m.error().message));
+      return;
+    }
+    if (m->from.value() == config.replica_id) return;
+    if (!pending_snapshot || m->epoch > pending_snapshot->epoch ||
+        (m->epoch == pending_snapshot->epoch && m->snapshot.last_index > pending_snapshot->snapshot.last_index)) {
+      pending_snapshot = std::move(*m);
+    }
+  });
+  if (!drained) log(fmt::format("snapshots: {}", drained.error().message));
+}
+
+// The primary keeps a log instance registered (so a backup that starts late receives it from
+// the writer's history) until every live backup has it or it falls out of the core's tail; a
+// backup that lags further gets a snapshot instead.
+Result<void> ReorgNode::Impl::forget_replicated_log() {
+  std::uint64_t everyone = service->log().last_index();
+  for (const auto& [id, v] : peers) {
+    if (v.alive && !v.primary && !v.needs_snapshot) everyone = std::min(everyone, v.last_index);
+  }
+  while (!written_log.empty() &&
+         (written_log.front() <= everyone || written_log.size() > kKeptLogInstances)) {
+    cd::OwnedSample<cadre_LogEntry> key{cadre_LogEntry_desc};
+    key->index = written_log.front();
+    key->source = dds_string_dup("");
+    key->input = dds_string_dup("");
+    if (auto ok = log_writer->unregister(*key); !ok) return ok;
+    written_log.pop_front();
+  }
+  return {};
+}
+
+Result<void> ReorgNode::Impl::forget_log() {
+  while (!written_log.empty()) {
+    cd::OwnedSample<cadre_LogEntry> key{cadre_LogEntry_desc};
+    key->index = written_log.front();
+    key->source = dds_string_dup("");
+    key->input = dds_string_dup("");
+    if (auto ok = log_writer->unregister(*key); !ok) return ok;
+    written_log.pop_front();
+  }
+  return {};
+}
+
+Result<void> ReorgNode::Impl::send_snapshot() {
+  const std::int64_t t = now();
+  if (t - last_snapshot_sent_ms < config.lease_ms) return {};  // at most one per lease
+  wire::SnapshotMessage m{wire::ReplicaId{config.replica_id}, service->epoch(), service->log().snapshot()};
+  auto w = wire::to_wire(m);
+  if (auto ok = snapshots_writer->write(*w); !ok) return ok;
+  last_snapshot_sent_ms = t;
+  log(fmt::format("sent a snapshot at log index {} to the backups that need it", m.snapshot.last_index));
+  return {};
+}
+
+Result<void> ReorgNode::Impl::open_owned(std::uint64_t epoch) {
+  close_owned();
+  const auto strength = static_cast<std::int32_t>(std::min<std::uint64_t>(epoch, INT32_MAX));
+  const auto owned = cd::profiles::replica_writer(config.replica_id, strength);
+  const cd::Participant& p = *participant;
+  auto g = cd::Writer<cadre_GoalInstance>::create(p, *goals_topic, owned);
+  if (!g) return fail(g.error().code, "goals writer: {}", g.error().message);
+  auto a = cd::Writer<cadre_Assignment>::create(p, *assignments_topic, owned);
+  if (!a) return fail(a.error().code, "assignments writer: {}", a.error().message);
+  auto k = cd::Writer<cadre_Ack>::create(p, *acks_topic, owned);
+  if (!k) return fail(k.error().code, "acks writer: {}", k.error().message);
+  auto s = cd::Writer<cadre_Snapshot>::create(p, *snapshots_topic, owned);
+  if (!s) return fail(s.error().code, "snapshots writer: {}", s.error().message);
+  goals_writer.emplace(std::move(*g));
+  assignments_writer.emplace(std::move(*a));
+  acks_writer.emplace(std::move(*k));
+  snapshots_writer.emplace(std::move(*s));
+  owned_epoch = epoch;
+  return {};
+}
+
+void ReorgNode::Impl::close_owned() {
+  snapshots_writer.reset();
+  acks_writer.reset();
+  assignments_writer.reset();
+  goals_writer.reset();
+  owned_epoch = 0;
+}
+
 Result<void> ReorgNode::Impl::publish(const ServiceOutput& out) {
   const std::uint64_t epoch = out.epoch;
   for (const GoalInstance& g : out.goals) {
     wire::GoalMessage m{epoch, g};
     auto w = wire::to_wire(m);
     if (auto ok = goals_writer->write(*w); !ok) return ok;
-    live_goals[g.id] = std::move(m);
   }
   const GoalTree& tree = service->log().control().goals();
   for (const Assignment& a : out.assignments) {
@@ -337,7 +436,6 @@ Result<void> ReorgNode::Impl::publish(const ServiceOutput& out) {
     }
     auto w = wire::to_wire(m);
     if (auto ok = assignments_writer->write(*w); !ok) return ok;
-    live_assignments[a.goal] = std::move(m);
   }
   for (const GoalId& g : out.withdrawn) {
     // Only the key matters to a dispose; the strings are set so that nothing is NULL.
@@ -348,7 +446,6 @@ Result<void> ReorgNode::Impl::publish(const ServiceOutput& out) {
     key->role_id = dds_string_dup("");
     key->goal_class = dds_string_dup("");
     if (auto ok = assignments_writer->dispose(*key); !ok) return ok;
-    live_assignments.erase(g);
   }
   for (const Ack& a : out.acks) {
     auto w = wire::to_wire(wire::AckMessage{wire::SenderId{a.source}, a.watermark, a.epoch,
@@ -358,25 +455,18 @@ Result<void> ReorgNode::Impl::publish(const ServiceOutput& out) {
   for (const LogEntry& e : out.replicate) {
     auto w = wire::to_wire(e);
     if (auto ok = log_writer->write(*w); !ok) return ok;
+    if (written_log.empty() || e.index > written_log.back()) written_log.push_back(e.index);
   }
-  return {};
-}
-
-Result<void> ReorgNode::Impl::republish() {
-  for (const auto& [id, m] : live_goals) {
-    auto w = wire::to_wire(m);
-    if (auto ok = goals_writer->write(*w); !ok) return ok;
+  if (out.send_snapshot) {
+    if (auto ok = send_snapshot(); !ok) return ok;
   }
-  for (const auto& [id, m] : live_assignments) {
-    auto w = wire::to_wire(m);
-    if (auto ok = assignments_writer->write(*w); !ok) return ok;
-  }
-  return {};
+  return forget_replicated_log();
 }
 
 Result<void> ReorgNode::Impl::publish_status(bool force) {
   const ReplicaView v = service->status();
-  wire::ReplicaStatusMessage m{wire::ReplicaId{v.id}, v.epoch, v.primary, v.last_index, 0, 0, v.strength};
+  wire::ReplicaStatusMessage m{wire::ReplicaId{v.id}, v.epoch, v.primary, v.last_index, 0, 0, v.strength,
+                               v.needs_snapshot};
   const std::int64_t t = now();
   // A changed status at once; an unchanged one now and then (it also renews liveliness).
   if (!force && last_status && *last_status == m && t - last_status_ms < 1000) return {};
@@ -427,6 +517,7 @@ Result<void> ReorgNode::iterate() {
   in.envelopes = n.take_inputs();
   n.take_replicas();
   n.take_log();
+  n.take_snapshots();
   in.now_ms = n.now();
   for (const auto& [id, agent] : n.announced) {
     if (n.agents_liveness->is_alive(id.value())) {
@@ -452,6 +543,12 @@ Result<void> ReorgNode::iterate() {
     }
   }
 
+  if (n.pending_snapshot && !n.service->primary()) {
+    in.snapshot = n.pending_snapshot->snapshot;
+    in.snapshot_epoch = n.pending_snapshot->epoch;
+    n.pending_snapshot.reset();
+  }
+
   auto out = n.service->step(in);
   if (!out) return fail(out.error().code, "step: {}", out.error().message);
   for (const std::string& line : out->log) n.log(line);
@@ -460,18 +557,13 @@ Result<void> ReorgNode::iterate() {
   }
   if (out->took_over) n.log(fmt::format("primary now, epoch {}", out->epoch));
   if (out->primary) {
-    if (out->took_over) {
-      n.live_goals.clear();  // everything follows under the new epoch
-      n.live_assignments.clear();
+    if (n.owned_epoch != out->epoch) {
+      if (auto ok = n.open_owned(out->epoch); !ok) return ok;
     }
     if (auto ok = n.publish(*out); !ok) return ok;
-    if (in.now_ms - n.last_republish_ms >= n.config.republish_ms) {
-      if (auto ok = n.republish(); !ok) return ok;
-      n.last_republish_ms = in.now_ms;
-    }
-  } else {
-    n.live_goals.clear();
-    n.live_assignments.clear();
+  } else if (n.owned_epoch != 0) {
+    n.close_owned();  // stepped down: the new primary's writers own everything
+    if (auto ok = n.forget_log(); !ok) return ok;
   }
   if (auto ok = n.maybe_snapshot(); !ok) return ok;
   if (auto ok = n.publish_status(false); !ok) return ok;
@@ -499,14 +591,14 @@ void ReorgNode::shutdown() {
   n.replicas_liveness.reset();
   n.status_writer.reset();
   n.log_writer.reset();
-  n.acks_writer.reset();
-  n.assignments_writer.reset();
-  n.goals_writer.reset();
+  n.close_owned();
+  n.snapshots_reader.reset();
   n.log_reader.reset();
   n.replicas_reader.reset();
   n.commands_reader.reset();
   n.events_reader.reset();
   n.agents_reader.reset();
+  n.snapshots_topic.reset();
   n.log_topic.reset();
   n.replicas_topic.reset();
   n.acks_topic.reset();

@@ -14,7 +14,8 @@
 //   epoch N                      a primary with a higher epoch than any before is publishing
 //   acked N                      the organization has applied (or rejected) every event <= N
 //   rejected SEQ REASON          the organization rejected event SEQ
-// Assignments from an epoch older than the highest seen are ignored.
+// Assignments from an epoch older than the highest seen are ignored; what it held from an older
+// epoch is withdrawn when a newer one is seen (never two epochs at once).
 // Input lines (handle_line): `event CLASS GOALID key=value ...`, `achieved GOALID`,
 // `failed GOALID`. Values: `x,y;x,y;...` a polygon, `x,y` a point, true/false, an integer, a
 // real, else a string (`s:...` forces a string). Events are sent by "bridge/<agent id>",

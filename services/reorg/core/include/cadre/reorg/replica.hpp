@@ -16,7 +16,7 @@
 // Election (decide): a primary that sees another live primary with a higher (epoch,
 // strength, id) steps down; a backup that sees no live primary, once the grace period after
 // losing it has passed, takes over when it is the best live candidate by (log index,
-// strength, id), with an epoch above every epoch it has seen. So the replica with the longest
+// strength, id), with next_epoch() above every epoch it has seen. So the replica with the longest
 // log wins and no acknowledged input is lost.
 // Thread-safety: none; one owner steps it.
 #pragma once
@@ -103,7 +103,15 @@ struct ReplicaView {
   std::uint64_t last_index = 0;
   std::int32_t strength = 0;
   bool alive = true;
+  bool needs_snapshot = false;  // its log diverged or lags beyond the primary's tail: send the state
 };
+
+// Epochs are unique across replicas: epoch = term * kEpochSlots + slot, where the slot is the
+// replica's strength (0 .. kEpochSlots - 1; replicas of one team have distinct strengths). Two
+// replicas that take over in the same term on two sides of a partition get different epochs,
+// so every reader that follows "the highest epoch only" follows exactly one of them.
+inline constexpr std::uint64_t kEpochSlots = 1024;
+[[nodiscard]] std::uint64_t next_epoch(std::uint64_t highest_seen, std::int32_t strength);
 
 struct ElectionDecision {
   enum class What { kStay, kBecomePrimary, kStepDown };

@@ -14,10 +14,17 @@
 // it publishes everything under its new epoch.
 // Backup: replays the primary's entries (or installs its snapshot), journals them, and publishes
 // nothing but its status. Election: decide() in replica.hpp, after `grace_ms` without a primary.
-// Nothing is acknowledged before the journal has it (invariant 1 and 5).
+// Nothing is acknowledged before the journal has it (invariant 1 and 5), nor before every live
+// backup in step reports (ReplicaView::last_index) that it has journaled it too: the backup that
+// takes over has the longest log (decide()), so no acknowledged input is lost with the primary.
+// A backup that falls behind for sync_timeout_ms is left out of that rule (and logged) until it
+// catches up; one that needs a snapshot is left out until it has installed one.
+// A primary that steps down (it saw a higher epoch: a healed partition) throws its own log away
+// and asks for the primary's snapshot (needs_snapshot) before it replays anything again.
 // Thread-safety: none; one owner steps it.
 #pragma once
 
+#include <deque>
 #include <map>
 #include <optional>
 #include <set>
@@ -33,6 +40,9 @@ struct ServiceConfig {
   std::string replica_id;
   std::int32_t strength = 0;
   std::int64_t grace_ms = 1000;  // no primary for this long (or since start) -> elect
+  // An ack waits until every live backup has the entries it covers (so a take-over loses no
+  // acknowledged input); a backup that has not caught up for this long stops holding acks back.
+  std::int64_t sync_timeout_ms = 2000;
 };
 
 struct Ack {
@@ -85,6 +95,7 @@ class ReorgService {
   Result<void> as_primary(const ServiceStep& in, ServiceOutput& out);
   std::vector<Envelope> observe_agents(const ServiceStep& in);
   void publish_changes(ServiceOutput& out, bool everything);
+  void release_acks(const ServiceStep& in, ServiceOutput& out);
 
   ServiceConfig config_;
   Organization org_;
@@ -95,6 +106,14 @@ class ReorgService {
   std::optional<std::int64_t> no_primary_since_;
   std::map<GoalId, GoalState> published_goals_;
   std::map<GoalId, Assignment> published_assignments_;
+  bool needs_snapshot_ = false;
+  struct HeldAck {
+    Ack ack;
+    std::uint64_t index = 0;  // the log index every live backup must have before it goes out
+  };
+  std::deque<HeldAck> held_acks_;                      // in log order
+  std::map<std::string, std::int64_t> behind_since_;   // backup id -> when it first lagged an ack
+  std::set<std::string> excluded_;                     // backups left out of the ack rule, logged once
 };
 
 }  // namespace cadre::reorg

@@ -207,6 +207,7 @@ struct ReplicaStatusMessage {
   std::uint64_t applied_digest = 0;
   std::uint64_t state_digest = 0;
   std::int32_t strength = 0;
+  bool needs_snapshot = false;
   bool operator==(const ReplicaStatusMessage&) const = default;
 };
 [[nodiscard]] OwnedSample<cadre_ReplicaStatus> to_wire(const ReplicaStatusMessage& m);

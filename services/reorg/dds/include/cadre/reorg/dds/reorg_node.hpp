@@ -12,18 +12,21 @@
 // Lifecycle: configure (journal recovery, then DDS entities) -> run (until `stop`) -> shutdown
 // (deletes the DDS entities; the journal is already durable). configure may be called once.
 // Each loop iteration: wait on the waitset (timeout lease/5), take agent states (a sample that
-// fails validation is logged with its reason and ignored), events, commands, replica statuses
-// and log entries, step the service with now_ms from the injected clock, publish goals and
-// assignments (write; a withdrawn assignment is disposed), acks, log entries (primary) and the
-// own status, and assert the participant's liveliness every lease/5. The primary also re-writes
-// its goals and assignments every republish_ms: EXCLUSIVE ownership does not back-fill, so a
-// reader that still credits a dead primary's writer when the new primary first writes would
-// otherwise miss the instances that do not change (cyclonedds-0.10-notes 4.1).
+// fails validation is logged with its reason and ignored), events, commands, replica statuses,
+// log entries and snapshots, step the service with now_ms from the injected clock, publish
+// goals and assignments (write; a withdrawn assignment is disposed), acks, log entries and
+// snapshots (primary) and the own status, and assert the participant's liveliness every lease/5.
+// Ownership: the primary creates its goals, assignments, acks and snapshots writers when it takes
+// over, with ownership strength = its epoch, and a replica that steps down deletes them. So the
+// newest primary owns every instance it writes at once (EXCLUSIVE ownership does not back-fill,
+// but a take-over writes everything), and a stale primary cannot hold ownership.
 // An agent is alive while it has a valid announced state and its writer's liveliness is held.
 // Log lines and notices go to `log` (stderr by default), one line each.
-// Replication: the primary publishes its new log entries on cadre/log and a backup feeds the
-// entries it takes to the service in index order. Snapshot transfer (cadre/snapshots) is not
-// wired yet: a backup that lags beyond the primary's tail cannot catch up (README).
+// Replication: the primary publishes its new log entries on cadre/log (unregistering each once
+// every live backup has it, or once 4096 newer ones exist) and a backup feeds the entries it
+// takes to the service in index order. A backup that lags beyond the primary's tail, or that
+// stepped down after a partition (ReplicaStatus.needs_snapshot), gets the primary's snapshot on
+// cadre/snapshots (at most one per lease) and installs it.
 // Thread-safety: one thread calls configure/run/shutdown; `stop` may be set from anywhere.
 #pragma once
 
@@ -48,7 +51,7 @@ struct NodeConfig {
   std::int32_t strength = 0;
   std::int64_t lease_ms = 500;  // own liveliness lease and agents' expected lease
   std::int64_t grace_ms = 1000;
-  std::int64_t republish_ms = 1000;  // primary: re-write every goal and assignment this often
+  std::int64_t sync_timeout_ms = 2000;  // a backup behind for this long stops holding acks back
   std::string journal_path{};
   std::uint32_t domain_id = 0;
   std::function<std::int64_t()> clock{};               // ms, monotonic; default steady_clock
