@@ -71,6 +71,8 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CycloneDDS 0.10 REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)   # robot_bridge: poses, odometry, coverage paths
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)  # robot_bridge/drivers/camera
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 pkg_check_modules(LEMON REQUIRED IMPORTED_TARGET lemon)

@@ -15,3 +15,7 @@ cadre_add_test(NAME replica_test SRCS replica_test.cpp DEPS cadre::reorg_core ca
 cadre_add_test(NAME journal_test SRCS journal_test.cpp
   DEPS cadre::reorg_journal cadre::testing SQLite::SQLite3 LABELS unit)
 cadre_add_test(NAME service_test SRCS service_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
+# Robot bridge units: each component's tests in its own file (present once the component is).
+foreach(part arcos can camera bridge_core sim console)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake OPTIONAL)
+endforeach()
