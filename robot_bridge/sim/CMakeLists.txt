@@ -2,3 +2,6 @@
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/camera/CMakeLists.txt)
   add_subdirectory(camera)
 endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/can/CMakeLists.txt)
+  add_subdirectory(can)
+endif()
