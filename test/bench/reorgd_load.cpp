@@ -1,0 +1,417 @@
+// reorgd_load: a load generator for cadre-reorgd benchmarks (test/bench/README.md).
+// One process, one participant, announcing a laptop ("load-laptop", type Laptop) and N
+// patrollers ("load-p-001"...), each on its own cadre/agents writer (MANUAL_BY_PARTICIPANT
+// liveliness, user_data = agent id: the service tracks each one separately), asserted every
+// lease/5 and re-written (heartbeat + 1) every lease/2. It follows cadre/assignments and
+// cadre/acks like cadre-test-agent does, sends `monitor` on the laptop's InteractWithUser goal,
+// then `patrol` events on its DivideArea goal as sender "bridge/load-laptop":
+//   --mode rate    keeps --window events unacknowledged in flight (--kind applied: patrol on
+//                  DivideArea, each makes a PatrolArea goal; --kind rejected: patrol on a goal id
+//                  that does not exist, rejected by the organization); after --warmup-s it counts
+//                  acknowledged events for --seconds and prints
+//                  `result kind=K acked=N seconds=S rate=R rejected=K goals=G epoch=E`
+//   --mode spread  sends --spread-events events, waits until every one is acknowledged and
+//                  every patroller holds at least one goal, prints `ready agents=N goals=G`, and
+//                  keeps the agents alive until stdin closes or SIGTERM.
+// Progress lines go to stdout, one per line, flushed: `setup ...`, `second I acked N`, `result ...`.
+// Exit codes: 0 done, 1 DDS failure or timeout, 2 bad flags.
+#include <poll.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "cadre/dds/entity.hpp"
+#include "cadre/dds/profiles.hpp"
+#include "cadre/dds/reader.hpp"
+#include "cadre/dds/waitset.hpp"
+#include "cadre/dds/writer.hpp"
+#include "cadre/reorg/dds/mapping.hpp"
+
+namespace {
+
+namespace cd = ::cadre::dds;
+namespace wire = ::cadre::reorg::wire;
+namespace reorg = ::cadre::reorg;
+using Clock = std::chrono::steady_clock;
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+std::int64_t now_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now().time_since_epoch()).count();
+}
+
+void say(const std::string& line) {
+  std::fputs(line.c_str(), stdout);
+  std::fputc('\n', stdout);
+  std::fflush(stdout);
+}
+
+struct Options {
+  std::uint32_t domain = 0;
+  int patrollers = 3;
+  std::string mode = "rate";
+  std::string kind = "applied";  // rate: `applied` patrol events on DivideArea, or `rejected` (unknown goal)
+  std::int64_t window = 1000;
+  double seconds = 8.0;
+  double warmup_s = 1.0;
+  int spread_events = 200;
+  std::int64_t lease_ms = 500;
+  std::int64_t setup_timeout_ms = 30000;
+};
+
+bool parse(int argc, char** argv, Options& o) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    if (a == "--help" || a == "-h") {
+      say("reorgd_load --domain D [--patrollers N] [--mode rate|spread] [--window W] [--seconds S]\n"
+          "            [--kind applied|rejected] [--warmup-s S] [--spread-events K] [--lease-ms L]");
+      std::exit(0);
+    }
+    if (i + 1 >= argc) return false;
+    const char* v = argv[++i];
+    char* end = nullptr;
+    if (a == "--domain") o.domain = static_cast<std::uint32_t>(std::strtoul(v, &end, 10));
+    else if (a == "--patrollers") o.patrollers = static_cast<int>(std::strtol(v, &end, 10));
+    else if (a == "--mode") { o.mode = v; continue; }
+    else if (a == "--kind") { o.kind = v; continue; }
+    else if (a == "--window") o.window = std::strtoll(v, &end, 10);
+    else if (a == "--seconds") o.seconds = std::strtod(v, &end);
+    else if (a == "--warmup-s") o.warmup_s = std::strtod(v, &end);
+    else if (a == "--spread-events") o.spread_events = static_cast<int>(std::strtol(v, &end, 10));
+    else if (a == "--lease-ms") o.lease_ms = std::strtoll(v, &end, 10);
+    else if (a == "--setup-timeout-ms") o.setup_timeout_ms = std::strtoll(v, &end, 10);
+    else return false;
+    if (end == nullptr || *end != '\0') return false;
+  }
+  return (o.mode == "rate" || o.mode == "spread") && (o.kind == "applied" || o.kind == "rejected") && o.patrollers >= 0 && o.window >= 1 && o.lease_ms >= 10;
+}
+
+class Load {
+ public:
+  explicit Load(Options o) : o_(std::move(o)) {}
+
+  cadre::Result<void> create() {
+    cd::ParticipantOptions po;
+    po.name = "cadre-reorgd-load";
+    po.user_data = "load";
+    auto pp = cd::Participant::create(o_.domain, po);
+    if (!pp) return std::unexpected(pp.error());
+    pp_.emplace(std::move(*pp));
+#define LOAD_TRY(slot, expr)                         \
+  do {                                               \
+    auto r_ = (expr);                                \
+    if (!r_) return std::unexpected(r_.error());     \
+    (slot).emplace(std::move(*r_));                  \
+  } while (false)
+    LOAD_TRY(agents_topic_, cd::Topic<cadre_AgentState>::create(*pp_, cd::kAgentsTopic, cadre_AgentState_desc,
+                                                                cd::profiles::state_topic()));
+    LOAD_TRY(events_topic_,
+             cd::Topic<cadre_Event>::create(*pp_, cd::kEventsTopic, cadre_Event_desc, cd::profiles::queue_topic()));
+    LOAD_TRY(assignments_topic_, cd::Topic<cadre_Assignment>::create(*pp_, cd::kAssignmentsTopic,
+                                                                     cadre_Assignment_desc, cd::profiles::owned_topic()));
+    LOAD_TRY(acks_topic_, cd::Topic<cadre_Ack>::create(*pp_, cd::kAcksTopic, cadre_Ack_desc, cd::profiles::owned_topic()));
+    LOAD_TRY(assignments_reader_, cd::Reader<cadre_Assignment>::create(*pp_, *assignments_topic_));
+    LOAD_TRY(acks_reader_, cd::Reader<cadre_Ack>::create(*pp_, *acks_topic_));
+    LOAD_TRY(event_writer_, cd::Writer<cadre_Event>::create(*pp_, *events_topic_, cd::profiles::sender_writer(source_)));
+    LOAD_TRY(waitset_, cd::Waitset::create(*pp_));
+    LOAD_TRY(assignments_cond_, cd::ReadCondition::create(assignments_reader_->handle()));
+    LOAD_TRY(acks_cond_, cd::ReadCondition::create(acks_reader_->handle()));
+#undef LOAD_TRY
+    if (auto ok = waitset_->attach(assignments_cond_->handle(), 1); !ok) return ok;
+    if (auto ok = waitset_->attach(acks_cond_->handle(), 2); !ok) return ok;
+
+    add_agent(laptop_, "Laptop",
+              {{"Communication", 1.0}, {"UserInterface", 1.0}, {"AreaDivisionAlgorithm", 1.0},
+               {"HumanIdentificationDisplay", 1.0}});
+    for (int i = 1; i <= o_.patrollers; ++i) {
+      add_agent(fmt::format("load-p-{:03}", i), "Patroller",
+                {{"Communication", 1.0}, {"Movement", 1.0}, {"SuspiciousObjectDetection", 1.0}});
+    }
+    for (auto& a : agents_) {
+      auto w = cd::Writer<cadre_AgentState>::create(
+          *pp_, *agents_topic_, cd::profiles::liveliness_writer(a.msg.agent.id.value(), std::chrono::milliseconds{o_.lease_ms}));
+      if (!w) return std::unexpected(w.error());
+      a.writer.emplace(std::move(*w));
+    }
+    return write_states();
+  }
+
+  // Waits (at most timeout) for samples, takes them, keeps liveliness and heartbeats going.
+  cadre::Result<void> pump(std::int64_t timeout_ms) {
+    auto fired = waitset_->wait(std::chrono::milliseconds{std::max<std::int64_t>(0, timeout_ms)});
+    if (!fired) return std::unexpected(fired.error());
+    take_assignments();
+    take_acks();
+    const std::int64_t t = now_ms();
+    if (t - last_assert_ms_ >= o_.lease_ms / 5) {
+      if (auto ok = pp_->assert_liveliness(); !ok) return ok;
+      last_assert_ms_ = t;
+    }
+    if (t - last_state_ms_ >= o_.lease_ms / 2) {
+      if (auto ok = write_states(); !ok) return ok;
+    }
+    // Resend the oldest unacknowledged events after a second without progress (reliable
+    // transport makes this rare; it covers a replica that joined late).
+    if (!unacked_.empty() && t - last_progress_ms_ > 1000) {
+      for (auto& [seq, s] : unacked_) {
+        if (auto ok = event_writer_->write(*s); !ok) return ok;
+      }
+      last_progress_ms_ = t;
+    }
+    return {};
+  }
+
+  // Pumps until pred() or the setup timeout.
+  template <typename Pred>
+  cadre::Result<void> until(Pred pred, std::string_view what) {
+    const std::int64_t until = now_ms() + o_.setup_timeout_ms;
+    while (!pred()) {
+      if (g_stop.load()) return cadre::fail(cadre::ErrorCode::kInternal, "stopped while waiting for {}", what);
+      if (now_ms() > until) return cadre::fail(cadre::ErrorCode::kInternal, "timed out waiting for {}", what);
+      if (auto ok = pump(50); !ok) return ok;
+    }
+    return {};
+  }
+
+  // The one goal of class `cls` the laptop holds, 0 if none.
+  std::uint64_t laptop_goal(std::string_view cls) const {
+    for (const auto& [g, h] : held_) {
+      if (h.agent == laptop_ && h.cls == cls) return g;
+    }
+    return 0;
+  }
+
+  cadre::Result<void> send_event(std::string cls, std::uint64_t pursued, reorg::Params params) {
+    reorg::AppEvent e{reorg::EventClassId{std::move(cls)}, std::move(params), reorg::GoalId{pursued}};
+    wire::EventMessage m{wire::SenderId{source_}, next_seq_, std::move(e)};
+    auto sample = wire::to_wire(m);
+    if (auto ok = event_writer_->write(*sample); !ok) return ok;
+    if (unacked_.empty()) last_progress_ms_ = now_ms();
+    unacked_.emplace(next_seq_, std::move(sample));
+    ++next_seq_;
+    return {};
+  }
+
+  cadre::Result<void> send_patrol(std::uint64_t divide) {
+    reorg::Params p;
+    p["area_id"] = fmt::format("L{}", next_seq_);
+    p["area"] = reorg::Polygon{{0, 0}, {10, 0}, {10, 10}, {0, 10}};
+    return send_event("patrol", divide, std::move(p));
+  }
+
+  cadre::Result<std::uint64_t> setup() {
+    if (auto ok = until([&] { return laptop_goal("InteractWithUser") != 0; }, "InteractWithUser on the laptop"); !ok) {
+      return std::unexpected(ok.error());
+    }
+    const std::uint64_t interact = laptop_goal("InteractWithUser");
+    say(fmt::format("setup interact={}", interact));
+    reorg::Params p;
+    p["area"] = reorg::Polygon{{0, 0}, {100, 0}, {100, 100}, {0, 100}};
+    if (auto ok = send_event("monitor", interact, std::move(p)); !ok) return std::unexpected(ok.error());
+    if (auto ok = until([&] { return laptop_goal("DivideArea") != 0; }, "DivideArea on the laptop"); !ok) {
+      return std::unexpected(ok.error());
+    }
+    const std::uint64_t divide = laptop_goal("DivideArea");
+    say(fmt::format("setup divide={}", divide));
+    return divide;
+  }
+
+  cadre::Result<void> run_rate(std::uint64_t divide_goal) {
+    // `rejected`: the same event on a goal that does not exist; the organization rejects it,
+    // which still goes through intake, the log, the journal, the backups and the ack.
+    const std::uint64_t divide = o_.kind == "rejected" ? 1'000'000'000 : divide_goal;
+    const std::int64_t start = now_ms();
+    const auto warm_end = start + static_cast<std::int64_t>(o_.warmup_s * 1000);
+    const auto end = warm_end + static_cast<std::int64_t>(o_.seconds * 1000);
+    std::uint64_t acked_at_warm = 0;
+    std::int64_t warm_mark = -1;
+    std::uint64_t last_second_acked = acked_;
+    std::int64_t next_second = warm_end + 1000;
+    int second = 0;
+    while (!g_stop.load()) {
+      while (static_cast<std::int64_t>(next_seq_ - 1 - acked_) < o_.window) {
+        if (auto ok = send_patrol(divide); !ok) return ok;
+      }
+      if (auto ok = pump(20); !ok) return ok;
+      const std::int64_t t = now_ms();
+      if (warm_mark < 0 && t >= warm_end) {
+        warm_mark = t;
+        acked_at_warm = acked_;
+        last_second_acked = acked_;
+      }
+      if (warm_mark >= 0 && t >= next_second) {
+        ++second;
+        say(fmt::format("second {} acked {}", second, acked_ - last_second_acked));
+        last_second_acked = acked_;
+        next_second += 1000;
+      }
+      if (t >= end) {
+        const double secs = static_cast<double>(t - warm_mark) / 1000.0;
+        const std::uint64_t n = acked_ - acked_at_warm;
+        say(fmt::format("result kind={} acked={} seconds={:.3f} rate={:.0f} acks_with_rejection={} goals={} epoch={} total_acked={}",
+                        o_.kind, n, secs, static_cast<double>(n) / secs, rejected_, held_.size(), epoch_, acked_));
+        return {};
+      }
+    }
+    return cadre::fail(cadre::ErrorCode::kInternal, "stopped");
+  }
+
+  cadre::Result<void> run_spread(std::uint64_t divide) {
+    for (int i = 0; i < o_.spread_events; ++i) {
+      if (auto ok = send_patrol(divide); !ok) return ok;
+    }
+    const std::uint64_t last = next_seq_ - 1;
+    if (auto ok = until([&] { return acked_ >= last; }, "the spread events' acks"); !ok) return ok;
+    auto every_patroller_holds = [&] {
+      std::set<std::string> holders;
+      for (const auto& [g, h] : held_) holders.insert(h.agent);
+      for (const auto& a : agents_) {
+        if (a.msg.agent.id.value() != laptop_ && !holders.contains(a.msg.agent.id.value())) return false;
+      }
+      return true;
+    };
+    if (auto ok = until(every_patroller_holds, "a goal on every patroller"); !ok) return ok;
+    say(fmt::format("ready agents={} goals={} rejected={} epoch={}", agents_.size(), held_.size(), rejected_, epoch_));
+    bool stdin_open = true;
+    while (!g_stop.load() && stdin_open) {
+      pollfd fd{STDIN_FILENO, POLLIN, 0};
+      if (::poll(&fd, 1, 0) > 0) {
+        char buf[256];
+        if (::read(STDIN_FILENO, buf, sizeof buf) <= 0) stdin_open = false;
+      }
+      if (auto ok = pump(50); !ok) return ok;
+    }
+    return {};
+  }
+
+  const Options& options() const { return o_; }
+
+ private:
+  struct AgentSlot {
+    wire::AgentStateMessage msg;
+    std::optional<cd::Writer<cadre_AgentState>> writer;
+  };
+  struct Held {
+    std::string agent;
+    std::string cls;
+  };
+
+  void add_agent(const std::string& id, const std::string& type, const std::map<std::string, double>& caps) {
+    AgentSlot a;
+    a.msg.agent.id = reorg::AgentId{id};
+    a.msg.agent.types.emplace_back(type);
+    for (const auto& [c, v] : caps) a.msg.agent.possesses[reorg::CapabilityId{c}] = v;
+    a.msg.status = wire::agent_status::kReady;
+    a.msg.heartbeat = 0;
+    agents_.push_back(std::move(a));
+  }
+
+  cadre::Result<void> write_states() {
+    for (auto& a : agents_) {
+      ++a.msg.heartbeat;
+      auto s = wire::to_wire(a.msg);
+      if (auto ok = a.writer->write(*s); !ok) return ok;
+    }
+    last_state_ms_ = now_ms();
+    return {};
+  }
+
+  void take_assignments() {
+    (void)assignments_reader_->for_each_taken([&](auto s) {
+      const std::uint64_t goal = s->goal_id;
+      if (!s.valid()) {
+        if (s.instance_state() == cd::InstanceState::kDisposed) held_.erase(goal);
+        return;
+      }
+      auto m = wire::from_wire(s.data());
+      if (!m || m->epoch < epoch_) return;
+      epoch_ = m->epoch;
+      held_[goal] = Held{m->assignment.agent.value(), m->goal_class.value()};
+    });
+  }
+
+  void take_acks() {
+    (void)acks_reader_->for_each_taken([&](auto s) {
+      if (!s.valid()) return;
+      auto m = wire::from_wire(s.data());
+      if (!m || m->source.value() != source_ || m->applied <= acked_) return;
+      if (m->rejected_seq > acked_) {
+        ++rejected_;
+        if (rejected_ <= 3) say(fmt::format("rejected {} {}", m->rejected_seq, m->rejected_reason));
+      }
+      acked_ = m->applied;
+      last_progress_ms_ = now_ms();
+      for (auto it = unacked_.begin(); it != unacked_.end() && it->first <= acked_;) {
+        (void)event_writer_->unregister(*it->second);
+        it = unacked_.erase(it);
+      }
+    });
+  }
+
+  Options o_;
+  std::string laptop_ = "load-laptop";
+  std::string source_ = "bridge/load-laptop";
+  std::optional<cd::Participant> pp_;
+  std::optional<cd::Topic<cadre_AgentState>> agents_topic_;
+  std::optional<cd::Topic<cadre_Event>> events_topic_;
+  std::optional<cd::Topic<cadre_Assignment>> assignments_topic_;
+  std::optional<cd::Topic<cadre_Ack>> acks_topic_;
+  std::optional<cd::Reader<cadre_Assignment>> assignments_reader_;
+  std::optional<cd::Reader<cadre_Ack>> acks_reader_;
+  std::optional<cd::Writer<cadre_Event>> event_writer_;
+  std::optional<cd::Waitset> waitset_;
+  std::optional<cd::ReadCondition> assignments_cond_;
+  std::optional<cd::ReadCondition> acks_cond_;
+  std::vector<AgentSlot> agents_;
+  std::map<std::uint64_t, Held> held_;
+  std::map<std::uint64_t, cd::OwnedSample<cadre_Event>> unacked_;
+  std::uint64_t next_seq_ = 1;
+  std::uint64_t acked_ = 0;
+  std::uint64_t rejected_ = 0;
+  std::uint64_t epoch_ = 0;
+  std::int64_t last_assert_ms_ = 0;
+  std::int64_t last_state_ms_ = 0;
+  std::int64_t last_progress_ms_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  if (!parse(argc, argv, o)) {
+    std::fputs("reorgd_load: bad flags (see --help)\n", stderr);
+    return 2;
+  }
+  std::signal(SIGTERM, on_signal);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGPIPE, SIG_IGN);
+  Load load{o};
+  if (auto ok = load.create(); !ok) {
+    fmt::print(stderr, "reorgd_load: {}\n", ok.error().message);
+    return 1;
+  }
+  auto divide = load.setup();
+  if (!divide) {
+    fmt::print(stderr, "reorgd_load: {}\n", divide.error().message);
+    return 1;
+  }
+  auto ok = o.mode == "rate" ? load.run_rate(*divide) : load.run_spread(*divide);
+  if (!ok) {
+    fmt::print(stderr, "reorgd_load: {}\n", ok.error().message);
+    return 1;
+  }
+  return 0;
+}
