@@ -13,6 +13,9 @@
 //   --mode spread  sends --spread-events events, waits until every one is acknowledged and
 //                  every patroller holds at least one goal, prints `ready agents=N goals=G`, and
 //                  keeps the agents alive until stdin closes or SIGTERM.
+//   --mode observe announces nothing, sends nothing: prints `T assigned GOAL AGENT EPOCH` and
+//                  `T withdrawn GOAL` (T: steady_clock microseconds, taken as soon as the waitset fires),
+//                  so the harness can time the service without cadre-test-agent's lease/5 poll.
 // Progress lines go to stdout, one per line, flushed: `setup ...`, `second I acked N`, `result ...`.
 // Exit codes: 0 done, 1 DDS failure or timeout, 2 bad flags.
 #include <poll.h>
@@ -53,6 +56,10 @@ std::int64_t now_ms() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now().time_since_epoch()).count();
 }
 
+std::int64_t now_us() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch()).count();
+}
+
 void say(const std::string& line) {
   std::fputs(line.c_str(), stdout);
   std::fputc('\n', stdout);
@@ -76,7 +83,7 @@ bool parse(int argc, char** argv, Options& o) {
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
     if (a == "--help" || a == "-h") {
-      say("reorgd_load --domain D [--patrollers N] [--mode rate|spread] [--window W] [--seconds S]\n"
+      say("reorgd_load --domain D [--patrollers N] [--mode rate|spread|observe] [--window W] [--seconds S]\n"
           "            [--kind applied|rejected] [--warmup-s S] [--spread-events K] [--lease-ms L]");
       std::exit(0);
     }
@@ -96,7 +103,7 @@ bool parse(int argc, char** argv, Options& o) {
     else return false;
     if (end == nullptr || *end != '\0') return false;
   }
-  return (o.mode == "rate" || o.mode == "spread") && (o.kind == "applied" || o.kind == "rejected") && o.patrollers >= 0 && o.window >= 1 && o.lease_ms >= 10;
+  return (o.mode == "rate" || o.mode == "spread" || o.mode == "observe") && (o.kind == "applied" || o.kind == "rejected") && o.patrollers >= 0 && o.window >= 1 && o.lease_ms >= 10;
 }
 
 class Load {
@@ -133,6 +140,7 @@ class Load {
     if (auto ok = waitset_->attach(assignments_cond_->handle(), 1); !ok) return ok;
     if (auto ok = waitset_->attach(acks_cond_->handle(), 2); !ok) return ok;
 
+    if (o_.mode == "observe") return {};  // a pure reader: no agents, no events
     add_agent(laptop_, "Laptop",
               {{"Communication", 1.0}, {"UserInterface", 1.0}, {"AreaDivisionAlgorithm", 1.0},
                {"HumanIdentificationDisplay", 1.0}});
@@ -297,6 +305,16 @@ class Load {
     return {};
   }
 
+  // Prints every assignment change with the monotonic time it was taken (steady_clock us, the
+  // same clock as every process on this host): `T assigned GOAL AGENT EPOCH`, `T withdrawn GOAL`.
+  cadre::Result<void> run_observe() {
+    observe_ = true;
+    while (!g_stop.load()) {
+      if (auto ok = pump(200); !ok) return ok;
+    }
+    return {};
+  }
+
   const Options& options() const { return o_; }
 
  private:
@@ -333,12 +351,16 @@ class Load {
     (void)assignments_reader_->for_each_taken([&](auto s) {
       const std::uint64_t goal = s->goal_id;
       if (!s.valid()) {
-        if (s.instance_state() == cd::InstanceState::kDisposed) held_.erase(goal);
+        if (s.instance_state() == cd::InstanceState::kDisposed) {
+          held_.erase(goal);
+          if (observe_) say(fmt::format("{} withdrawn {}", now_us(), goal));
+        }
         return;
       }
       auto m = wire::from_wire(s.data());
       if (!m || m->epoch < epoch_) return;
       epoch_ = m->epoch;
+      if (observe_) say(fmt::format("{} assigned {} {} {}", now_us(), goal, m->assignment.agent.value(), m->epoch));
       held_[goal] = Held{m->assignment.agent.value(), m->goal_class.value()};
     });
   }
@@ -382,6 +404,7 @@ class Load {
   std::uint64_t acked_ = 0;
   std::uint64_t rejected_ = 0;
   std::uint64_t epoch_ = 0;
+  bool observe_ = false;
   std::int64_t last_assert_ms_ = 0;
   std::int64_t last_state_ms_ = 0;
   std::int64_t last_progress_ms_ = 0;
@@ -402,6 +425,11 @@ int main(int argc, char** argv) {
   if (auto ok = load.create(); !ok) {
     fmt::print(stderr, "reorgd_load: {}\n", ok.error().message);
     return 1;
+  }
+  if (o.mode == "observe") {
+    auto ok = load.run_observe();
+    if (!ok) fmt::print(stderr, "reorgd_load: {}\n", ok.error().message);
+    return ok ? 0 : 1;
   }
   auto divide = load.setup();
   if (!divide) {

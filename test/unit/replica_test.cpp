@@ -146,6 +146,14 @@ TEST(Election, TheBackupWithTheLongestLogTakesOver) {
   EXPECT_EQ(decide(c, seen_by_c, true).what, What::kBecomePrimary);
 }
 
+TEST(Election, AReplicaWaitingForASnapshotIsTheLastChoiceWhateverItsLog) {
+  ReplicaView stale{"a", 3, false, 40, 30, true, /*needs_snapshot=*/true};  // longer, diverged log
+  ReplicaView in_step{"b", 3, false, 12, 5, true};
+  EXPECT_EQ(decide(stale, {in_step}, true).what, What::kStay);
+  EXPECT_EQ(decide(in_step, {stale}, true).what, What::kBecomePrimary);
+  EXPECT_EQ(decide(stale, {}, true).what, What::kBecomePrimary);  // alone, it is all there is
+}
+
 TEST(Election, BackupFollowsALivePrimary) {
   ReplicaView self{"b", 3, false, 10, 5, true};
   auto d = decide(self, {{"a", 3, true, 10, 10, true}}, true);

@@ -148,6 +148,15 @@ TEST(ReorgService, BackupHoldsThePrimarysStateAndTakesOverWithoutLosingAnything)
   sa.peers = {b.svc.status()};
   auto oa = a.svc.step(sa);
   ASSERT_TRUE(oa && oa->primary);
+  // b sees a primary it has not followed: it asks for a snapshot and installs it first.
+  ServiceStep first = with_agents(1000, agents);
+  first.peers = {a.svc.status()};
+  ASSERT_TRUE(b.svc.step(first));
+  ASSERT_TRUE(b.svc.status().needs_snapshot);
+  first.snapshot = a.svc.log().snapshot();
+  first.snapshot_epoch = a.svc.epoch();
+  ASSERT_TRUE(b.svc.step(first));
+  ASSERT_FALSE(b.svc.status().needs_snapshot);
   for (int i = 1; i <= 3; ++i) {
     ServiceStep ev = with_agents(1000 + 10 * i, agents);
     ev.envelopes = {{"bridge/laptop", static_cast<std::uint64_t>(i), AppEvent{EventClassId{"go"}, {{"n", std::int64_t{i}}}, GoalId{2}}}};
@@ -321,6 +330,33 @@ TEST(ReorgService, APrimaryThatStepsDownAfterAPartitionResynchronizesFromTheWinn
   EXPECT_EQ(encode(b.svc.log().control().state()), encode(a.svc.log().control().state()));
   EXPECT_EQ(b.svc.log().watermark("bridge/laptop"), 1u);
   EXPECT_EQ(b.journal.load()->snapshot->last_index, a.svc.log().last_index());
+}
+
+TEST(ReorgService, BackupsStillWaitingForASnapshotTakeOverWhenThePrimaryDiesFirst) {
+  Pair p;
+  Replica c{"c", 3};
+  boot(c, p.agents);
+  ServiceStep s = with_agents(1100, p.agents);
+  s.peers = {p.a.svc.status(), c.svc.status()};
+  ASSERT_TRUE(p.b.svc.step(s));
+  ASSERT_TRUE(p.b.svc.status().needs_snapshot);
+  ServiceStep sc = with_agents(1100, p.agents);
+  sc.peers = {p.a.svc.status(), p.b.svc.status()};
+  ASSERT_TRUE(c.svc.step(sc));
+  ASSERT_TRUE(c.svc.status().needs_snapshot);
+  // a dies before it sent a snapshot: after the grace period the better of b and c takes over.
+  ReplicaView dead = p.a.svc.status();
+  dead.alive = false;
+  for (std::int64_t t : {1200, 1800, 2400}) {
+    ServiceStep sb = with_agents(t, p.agents);
+    sb.peers = {dead, c.svc.status()};
+    ASSERT_TRUE(p.b.svc.step(sb));
+    ServiceStep sc2 = with_agents(t, p.agents);
+    sc2.peers = {dead, p.b.svc.status()};
+    ASSERT_TRUE(c.svc.step(sc2));
+  }
+  EXPECT_TRUE(p.b.svc.primary());
+  EXPECT_FALSE(c.svc.primary());
 }
 
 TEST(ReorgService, NothingIsAcknowledgedWhenTheJournalFails) {

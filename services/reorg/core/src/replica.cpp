@@ -173,7 +173,10 @@ ElectionDecision decide(const ReplicaView& self, const std::vector<ReplicaView>&
     return d;
   }
   if (!grace_elapsed) return d;
-  auto candidate = [](const ReplicaView& v) { return std::tie(v.last_index, v.strength, v.id); };
+  // A replica whose log may have diverged (it waits for a snapshot) is the last resort.
+  auto candidate = [](const ReplicaView& v) {
+    return std::make_tuple(!v.needs_snapshot, v.last_index, v.strength, std::cref(v.id));
+  };
   const ReplicaView* best = &self;
   for (const auto& p : peers) {
     if (p.alive && !p.primary && p.id != self.id && candidate(p) > candidate(*best)) best = &p;

@@ -28,6 +28,8 @@ void ReorgService::elect(const ServiceStep& in, ServiceOutput& out) {
   if (d.what == ElectionDecision::What::kBecomePrimary) {
     primary_ = true;
     epoch_ = d.epoch;
+    followed_epoch_ = epoch_;
+    needs_snapshot_ = false;
     out.took_over = true;
     no_primary_since_.reset();
     out.log.push_back(fmt::format("replica {} is primary in epoch {} at log index {}", config_.replica_id, epoch_,
@@ -43,6 +45,18 @@ void ReorgService::elect(const ServiceStep& in, ServiceOutput& out) {
                                   config_.replica_id, d.leader, d.epoch));
   } else if (!primary_ && d.epoch > epoch_) {
     epoch_ = d.epoch;
+  }
+  // A backup replays a primary's entries only onto a log it knows agrees with that primary's:
+  // the one it installed from that primary's snapshot. Following a primary of another epoch
+  // (after a take-over, a restart or a healed partition) starts with that snapshot.
+  const bool leader_is_primary = std::any_of(in.peers.begin(), in.peers.end(), [&](const ReplicaView& p) {
+    return p.alive && p.primary && p.id == d.leader;
+  });
+  if (!primary_ && leader_is_primary && d.leader != config_.replica_id && d.epoch != followed_epoch_ &&
+      !needs_snapshot_) {
+    needs_snapshot_ = true;
+    out.log.push_back(fmt::format("replica {} follows {} in epoch {}: waiting for its snapshot", config_.replica_id,
+                                  d.leader, d.epoch));
   }
 }
 
@@ -67,6 +81,7 @@ Result<void> ReorgService::as_backup(const ServiceStep& in, ServiceOutput& out) 
     if (!restored) return std::unexpected(restored.error());
     log_ = std::move(*restored);
     epoch_ = std::max(epoch_, in.snapshot_epoch);
+    followed_epoch_ = in.snapshot_epoch;
     needs_snapshot_ = false;
     if (auto ok = journal_.save_snapshot(log_.snapshot(), epoch_); !ok) return ok;
     out.log.push_back(fmt::format("installed the primary's snapshot at log index {}", log_.last_index()));

@@ -313,7 +313,7 @@ void ReorgNode::Impl::take_replicas() {
     if (m->replica.value() == config.replica_id) return;
     replicas_liveness->note_sample(s.publication_handle(), m->replica.value());
     peers[m->replica.value()] =
-        ReplicaView{m->replica.value(), m->epoch, m->primary, m->last_index, m->strength, true};
+        ReplicaView{m->replica.value(), m->epoch, m->primary, m->last_index, m->strength, true, m->needs_snapshot};
   });
   if (!drained) log(fmt::format("replicas: {}", drained.error().message));
 }
@@ -326,7 +326,16 @@ void ReorgNode::Impl::take_log() {
       log(fmt::format("ignored log entry {}: {}", s->index, e.error().message));
       return;
     }
-    if (e->index > service->log().last_index()) pending_entries.emplace(e->index, std::move(*e));
+    if (e->index <= service->log().last_index()) return;
+    // Of two entries for one index (an old primary's and its successor's), the newer epoch's.
+    auto it = pending_entries.find(e->index);
+    if (it == pending_entries.end()) {
+      pending_entries.emplace(e->index, std::move(*e));
+    } else if (e->epoch > it->second.epoch) {
+      it->second = std::move(*e);
+    }
+    // Bounded: a backup this far behind installs a snapshot instead.
+    while (pending_entries.size() > kKeptLogInstances * 2) pending_entries.erase(pending_entries.begin());
   });
   if (!drained) log(fmt::format("log: {}", drained.error().message));
 }

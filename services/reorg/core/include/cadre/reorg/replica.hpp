@@ -15,8 +15,8 @@
 //
 // Election (decide): a primary that sees another live primary with a higher (epoch,
 // strength, id) steps down; a backup that sees no live primary, once the grace period after
-// losing it has passed, takes over when it is the best live candidate by (log index,
-// strength, id), with next_epoch() above every epoch it has seen. So the replica with the longest
+// losing it has passed, takes over when it is the best live candidate by (not waiting for a
+// snapshot, log index, strength, id), with next_epoch() above every epoch it has seen. So the replica with the longest
 // log wins and no acknowledged input is lost.
 // Thread-safety: none; one owner steps it.
 #pragma once

@@ -19,8 +19,12 @@
 // takes over has the longest log (decide()), so no acknowledged input is lost with the primary.
 // A backup that falls behind for sync_timeout_ms is left out of that rule (and logged) until it
 // catches up; one that needs a snapshot is left out until it has installed one.
-// A primary that steps down (it saw a higher epoch: a healed partition) throws its own log away
-// and asks for the primary's snapshot (needs_snapshot) before it replays anything again.
+// A backup replays entries only from the primary whose snapshot it installed: whenever it
+// follows a primary of another epoch (after a take-over, a restart, or a healed partition in
+// which it led or followed another primary) it first asks for that primary's snapshot
+// (needs_snapshot) and replays nothing until it has it. So a tail that an old primary journaled
+// but never replicated cannot survive in a backup's log. While it waits it is the last choice
+// in an election (decide()).
 // Thread-safety: none; one owner steps it.
 #pragma once
 
@@ -107,6 +111,7 @@ class ReorgService {
   std::map<GoalId, GoalState> published_goals_;
   std::map<GoalId, Assignment> published_assignments_;
   bool needs_snapshot_ = false;
+  std::uint64_t followed_epoch_ = 0;  // the primary whose log this one's agrees with (own when primary)
   struct HeldAck {
     Ack ack;
     std::uint64_t index = 0;  // the log index every live backup must have before it goes out
