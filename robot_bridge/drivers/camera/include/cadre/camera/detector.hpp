@@ -50,8 +50,11 @@ struct TargetSpec {
 struct DetectorOptions {
   TargetSpec target;
   double min_area_px = 60.0;          // about 10 m away for the default target and camera
-  double min_rectangularity = 0.80;
-  double aspect_tolerance = 1.5;      // w/h within [expected / tol, expected * tol]
+  double min_rectangularity = 0.86;   // blob pixels / bounding-box pixels
+  double min_straightness = 0.85;     // share of rows (columns) ending within 1 px of the box's sides
+  double aspect_tolerance = 1.3;      // w/h within [expected / tol, expected * tol]
+  double camera_height_m = 0.40;      // optical centre above the ground; 0 turns the ground test off
+  double ground_tolerance = 1.35;     // size depth / ground-contact depth within [1 / tol, tol]
   double min_confidence = 0.30;
 };
 
