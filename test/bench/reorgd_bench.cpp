@@ -389,6 +389,47 @@ std::string uptime_line() {
   return s;
 }
 
+// reorgd_load --mode observe: `T assigned GOAL AGENT EPOCH`, T in steady_clock microseconds.
+struct Observed {
+  std::int64_t t_us = 0;  // harness time (now_us())
+  std::uint64_t goal = 0;
+  std::string agent;
+  std::uint64_t epoch = 0;
+};
+std::vector<Observed> observed(const Child& obs) {
+  const std::int64_t start_abs =
+      std::chrono::duration_cast<std::chrono::microseconds>(kStart.time_since_epoch()).count();
+  std::vector<Observed> v;
+  for (const Line& l : obs.out()) {
+    std::istringstream in{l.text};
+    std::int64_t t = 0;
+    std::string verb;
+    Observed o;
+    if (in >> t >> verb >> o.goal >> o.agent >> o.epoch && verb == "assigned") {
+      o.t_us = t - start_abs;
+      v.push_back(std::move(o));
+    }
+  }
+  return v;
+}
+// The time by which the observer had seen every goal of `goals` assigned (after t0) in a way
+// `ok` accepts; nullopt if some goal was not.
+std::optional<std::int64_t> observed_all(const Child& obs, const std::set<std::uint64_t>& goals, std::int64_t t0,
+                                         const std::function<bool(const Observed&)>& ok) {
+  const auto v = observed(obs);
+  std::int64_t last = 0;
+  for (std::uint64_t g : goals) {
+    auto it = std::find_if(v.begin(), v.end(), [&](const Observed& o) { return o.goal == g && o.t_us >= t0 && ok(o); });
+    if (it == v.end()) return std::nullopt;
+    last = std::max(last, it->t_us);
+  }
+  return last;
+}
+Child& spawn_observer(Scene& sc, const Options& o) {
+  return sc.spawn("observer", {o.load, "--domain", std::to_string(sc.domain()), "--mode", "observe", "--lease-ms",
+                               std::to_string(o.lease_ms)});
+}
+
 // Every goal of `goals` held by exactly one of `agents`.
 bool covered_once(const std::set<std::uint64_t>& goals, const std::vector<Child*>& agents) {
   std::map<std::uint64_t, int> holders;
@@ -486,6 +527,7 @@ bool bench_floor(const Options& o, std::vector<std::string>& report) {
 bool bench_a(const Options& o, std::vector<std::string>& report) {
   Scene sc{o, "a"};
   Child& reorgd = sc.spawn_reorgd("r1", 10);
+  Child& observer = spawn_observer(sc, o);
   Team t;
   t.laptop = &sc.spawn_agent("laptop", "Laptop", kLaptopCaps);
   for (int i = 1; i <= 3; ++i) t.patrollers.push_back(&sc.spawn_agent(fmt::format("patroller-{}", i), "Patroller", kPatrollerCaps));
@@ -493,7 +535,7 @@ bool bench_a(const Options& o, std::vector<std::string>& report) {
     report.push_back("(a): the five areas were not assigned (logs: " + sc.dir() + ")");
     return false;
   }
-  std::vector<double> total, first, detect, reassign;
+  std::vector<double> total, first, detect, reassign, seen, detect_to_seen;
   int next_id = 4;
   for (int trial = 1; trial <= o.trials; ++trial) {
     Child* killed = most_loaded(t.patrollers);
@@ -516,6 +558,10 @@ bool bench_a(const Options& o, std::vector<std::string>& report) {
       }
     }
     auto lost = reorgd.find(1, "agent '" + killed->name() + "' liveliness lost", t0);
+    sc.idle(50'000);  // the observer's lines
+    auto obs = observed_all(observer, orphans, t0, [&](const Observed& x) { return x.agent != killed->name(); });
+    if (obs) seen.push_back(ms(*obs - t0));
+    if (obs && lost) detect_to_seen.push_back(ms(*obs - lost->t_us));
     total.push_back(ms(*done - t0));
     first.push_back(ms(t_first - t0));
     if (lost) {
@@ -534,13 +580,15 @@ bool bench_a(const Options& o, std::vector<std::string>& report) {
   report.push_back(row("(a) kill -> first orphan assigned", summarize(first)));
   report.push_back(row("(a)   kill -> reorgd logs liveliness lost", summarize(detect)));
   report.push_back(row("(a)   lost logged -> all held (reassignment)", summarize(reassign)));
+  report.push_back(row("(a) kill -> observer has all orphans reassigned", summarize(seen)));
+  report.push_back(row("(a)   lost logged -> observer has them", summarize(detect_to_seen)));
   return true;
 }
 
 // --- (b) primary loss ----------------------------------------------------------------------------------
 
 bool bench_b(const Options& o, std::vector<std::string>& report) {
-  std::vector<double> total, epochs, detect, takeover, after_takeover;
+  std::vector<double> total, epochs, detect, takeover, after_takeover, seen, takeover_to_seen;
   int moved_total = 0;
   for (int trial = 1; trial <= o.trials; ++trial) {
     Scene sc{o, fmt::format("b{}", trial)};
@@ -548,6 +596,7 @@ bool bench_b(const Options& o, std::vector<std::string>& report) {
     replicas["r1"] = &sc.spawn_reorgd("r1", 30);
     replicas["r2"] = &sc.spawn_reorgd("r2", 20);
     replicas["r3"] = &sc.spawn_reorgd("r3", 10);
+    Child& observer = spawn_observer(sc, o);
     Team t;
     t.laptop = &sc.spawn_agent("laptop", "Laptop", kLaptopCaps);
     for (int i = 1; i <= 3; ++i) t.patrollers.push_back(&sc.spawn_agent(fmt::format("patroller-{}", i), "Patroller", kPatrollerCaps));
@@ -592,6 +641,11 @@ bool bench_b(const Options& o, std::vector<std::string>& report) {
       report.push_back(fmt::format("(b) trial {}: the agents did not follow a new primary (logs: {})", trial, sc.dir()));
       return false;
     }
+    sc.idle(50'000);  // the observer's lines
+    std::set<std::uint64_t> all_goals = t.areas;
+    all_goals.insert(t.interact);
+    all_goals.insert(t.divide);
+    auto obs = observed_all(observer, all_goals, t0, [&](const Observed& x) { return x.epoch > e0; });
     std::int64_t t_epochs = 0;
     for (Child* a : agents) {
       if (auto l = a->find(0, "epoch ", t0)) t_epochs = std::max(t_epochs, l->t_us);
@@ -620,6 +674,8 @@ bool bench_b(const Options& o, std::vector<std::string>& report) {
     if (t_lost) detect.push_back(ms(*t_lost - t0));
     if (t_took) takeover.push_back(ms(*t_took - t0));
     if (t_took) after_takeover.push_back(ms(*done - *t_took));
+    if (obs) seen.push_back(ms(*obs - t0));
+    if (obs && t_took) takeover_to_seen.push_back(ms(*obs - *t_took));
     std::printf("(b) trial %2d: killed %s (epoch %llu): lost seen %.1f, %s primary %.1f, all held %.1f ms; %d goals moved\n",
                 trial, primary_id.c_str(), static_cast<unsigned long long>(e0), t_lost ? ms(*t_lost - t0) : -1.0,
                 new_primary.c_str(), t_took ? ms(*t_took - t0) : -1.0, ms(*done - t0), moved);
@@ -630,6 +686,8 @@ bool bench_b(const Options& o, std::vector<std::string>& report) {
   report.push_back(row("(b)   kill -> a backup logs liveliness lost", summarize(detect)));
   report.push_back(row("(b)   kill -> a backup logs 'primary now'", summarize(takeover)));
   report.push_back(row("(b)   'primary now' -> all held", summarize(after_takeover)));
+  report.push_back(row("(b) kill -> observer has every goal in the new epoch", summarize(seen)));
+  report.push_back(row("(b)   'primary now' -> observer has them", summarize(takeover_to_seen)));
   report.push_back(fmt::format("(b) goals held by another agent after the take-over, all trials: {}", moved_total));
   return true;
 }
