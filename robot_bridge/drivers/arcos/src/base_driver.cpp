@@ -37,7 +37,6 @@ void BaseDriver::open_link(TimePoint now) {
   last_rx_ = now;
   last_sent_command_.reset();
   last_sent_values_.reset();
-  connection_ = Connection(config_.connection);
   connection_.start(now);
   state_.link = connection_.state();
   events_.push_back(fmt::format("opened {}; syncing", transport_->describe()));

@@ -49,7 +49,7 @@ class Connection {
  public:
   explicit Connection(ConnectionConfig config) : config_(config) {}
 
-  void start(TimePoint now);   // from any state: back to SYNC0, attempts reset
+  void start(TimePoint now);   // from any state: back to SYNC0; attempts, identity, params reset
   void on_packet(const Packet& packet, TimePoint now);
   void on_tick(TimePoint now);
   // Queues STOP, ENABLE 0, CLOSE (ARIA's disconnect, p2os's Shutdown) and goes kIdle.
@@ -64,7 +64,7 @@ class Connection {
   [[nodiscard]] int attempts() const { return attempts_; }
   [[nodiscard]] int silent_tries() const { return silent_tries_; }
   void reset_silent_tries() { silent_tries_ = 0; }
-  [[nodiscard]] int stale_closes() const { return stale_closes_; }
+  [[nodiscard]] int stale_closes() const { return stale_closes_; }   // since construction
   // Human-readable notes (recoveries, guessed parameters), oldest first; taking clears them.
   [[nodiscard]] std::vector<std::string> take_notes();
 
