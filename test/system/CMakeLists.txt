@@ -1,7 +1,7 @@
 # System tier: several processes, kill -9, SIGSTOP, restarts. Label `system`.
 # Needs cadre-reorgd (services/reorg/app) and cadre-test-agent (robot_bridge/test_agent).
 cadre_add_test(NAME reorgd_system_test
-  SRCS reorgd_system_test.cpp reorgd_replication_test.cpp
+  SRCS reorgd_system_test.cpp reorgd_replication_test.cpp reorgd_partition_test.cpp
   DEPS cadre::testing cadre::reorg_core cadre::reorg_config cadre::reorg_journal fmt::fmt
   LABELS system
   TIMEOUT 180)

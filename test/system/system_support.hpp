@@ -258,6 +258,44 @@ inline bool covered_once(const std::set<std::uint64_t>& goals, const std::vector
   return true;
 }
 
+// Replays an agent's stdout: it never held assignments of two epochs at once. At every
+// `epoch N` line and at the end, every goal it holds has one epoch; no goal is assigned under an
+// epoch older than the newest `epoch` line before it.
+inline bool one_epoch_at_a_time(const Child& agent, std::string* why) {
+  std::map<std::uint64_t, std::uint64_t> held;  // goal -> epoch
+  std::uint64_t newest = 0;
+  auto consistent = [&](const std::string& where) {
+    std::set<std::uint64_t> epochs;
+    for (const auto& [g, e] : held) epochs.insert(e);
+    if (epochs.size() <= 1) return true;
+    *why = "holds goals of " + std::to_string(epochs.size()) + " epochs " + where;
+    return false;
+  };
+  for (const auto& l : agent.lines()) {
+    std::istringstream in{l};
+    std::string verb;
+    in >> verb;
+    if (verb == "epoch") {
+      if (!consistent("before '" + l + "'")) return false;
+      in >> newest;
+    } else if (verb == "assigned") {
+      std::uint64_t goal = 0, epoch = 0;
+      std::string role, cls;
+      in >> goal >> role >> cls >> epoch;
+      if (epoch < newest) {
+        *why = "'" + l + "' after epoch " + std::to_string(newest);
+        return false;
+      }
+      held[goal] = epoch;
+    } else if (verb == "withdrawn") {
+      std::uint64_t goal = 0;
+      in >> goal;
+      held.erase(goal);
+    }
+  }
+  return consistent("at the end");
+}
+
 inline std::uint64_t the_one(const std::set<std::uint64_t>& s) { return s.size() == 1 ? *s.begin() : 0; }
 
 }  // namespace cadre::system_test

@@ -141,14 +141,18 @@ struct TestAgent::Impl {
     return {};
   }
 
+  // Never two epochs at once: a batch that brings a newer epoch first prints `epoch N`, then
+  // withdraws every goal the newer primary does not (re)assign to this agent in that batch, then
+  // prints what it assigns (goals kept across the change are stated again with the new epoch).
+  // A take-over writes every assignment at once, so a kept goal usually arrives in the same
+  // batch; if not, it is withdrawn and assigned again.
   void take_assignments() {
+    std::vector<wire::AssignmentMessage> batch;
+    std::vector<std::uint64_t> disposed;
     auto drained = assignments_reader->for_each_taken([&](auto s) {
-      const std::uint64_t goal = s->goal_id;
       if (!s.valid()) {
         // Disposed: withdrawn. No writers: the primary died; its successor will say more.
-        if (s.instance_state() == cd::InstanceState::kDisposed && held.erase(goal) > 0) {
-          out(fmt::format("withdrawn {}", goal));
-        }
+        if (s.instance_state() == cd::InstanceState::kDisposed) disposed.push_back(s->goal_id);
         return;
       }
       auto m = wire::from_wire(s.data());
@@ -156,33 +160,43 @@ struct TestAgent::Impl {
         out(fmt::format("error ignored assignment: {}", m.error().message));
         return;
       }
-      if (m->epoch < highest_epoch) return;
-      if (m->epoch > highest_epoch) {
-        highest_epoch = m->epoch;
-        out(fmt::format("epoch {}", highest_epoch));
+      batch.push_back(std::move(*m));
+    });
+    if (!drained) out(fmt::format("error assignments: {}", drained.error().message));
+    std::uint64_t newest = highest_epoch;
+    for (const auto& m : batch) newest = std::max(newest, m.epoch);
+    if (newest > highest_epoch) {
+      highest_epoch = newest;
+      out(fmt::format("epoch {}", highest_epoch));
+      std::set<std::uint64_t> kept;
+      for (const auto& m : batch) {
+        if (m.epoch == highest_epoch && m.assignment.agent.value() == config.agent_id) kept.insert(m.assignment.goal.value);
       }
-      if (m->assignment.agent.value() == config.agent_id) {
-        Held h{m->assignment.role.value(), m->goal_class.value(), m->epoch};
+      for (auto it = held.begin(); it != held.end();) {
+        if (kept.contains(it->first)) {
+          ++it;
+          continue;
+        }
+        out(fmt::format("withdrawn {}", it->first));
+        it = held.erase(it);
+      }
+    }
+    for (const auto& m : batch) {
+      if (m.epoch < highest_epoch) continue;
+      const std::uint64_t goal = m.assignment.goal.value;
+      if (m.assignment.agent.value() == config.agent_id) {
+        Held h{m.assignment.role.value(), m.goal_class.value(), m.epoch};
         auto it = held.find(goal);
-        if (it == held.end() || it->second.role != h.role) {
-          out(fmt::format("assigned {} {} {}", goal, h.role, h.cls));
+        if (it == held.end() || it->second.role != h.role || it->second.epoch != h.epoch) {
+          out(fmt::format("assigned {} {} {} {}", goal, h.role, h.cls, h.epoch));
         }
         held[goal] = std::move(h);
       } else if (held.erase(goal) > 0) {
         out(fmt::format("withdrawn {}", goal));
       }
-    });
-    if (!drained) out(fmt::format("error assignments: {}", drained.error().message));
-    // Never two epochs at once: what the newest primary did not (re)assign in this batch is
-    // dropped. A take-over writes every assignment at once, so what it still holds comes back
-    // in the same batch, usually; if not, the goal is withdrawn and assigned again.
-    for (auto it = held.begin(); it != held.end();) {
-      if (it->second.epoch < highest_epoch) {
-        out(fmt::format("withdrawn {}", it->first));
-        it = held.erase(it);
-      } else {
-        ++it;
-      }
+    }
+    for (std::uint64_t goal : disposed) {
+      if (held.erase(goal) > 0) out(fmt::format("withdrawn {}", goal));
     }
   }
 

@@ -9,7 +9,8 @@
 //   while (running) { wait(lease / 5); (*agent)->poll(now_ms()); }
 //
 // Output lines (one per change, through `out`):
-//   assigned GOALID ROLE CLASS   this agent now holds the goal (new, or another role)
+//   assigned GOALID ROLE CLASS EPOCH   this agent now holds the goal (new, another role, or
+//                                      kept across a change of primary: stated again)
 //   withdrawn GOALID             it no longer does (disposed, or assigned to another agent)
 //   epoch N                      a primary with a higher epoch than any before is publishing
 //   acked N                      the organization has applied (or rejected) every event <= N
