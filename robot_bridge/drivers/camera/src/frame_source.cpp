@@ -166,7 +166,15 @@ Result<std::unique_ptr<FrameSource>> open_video_file(const std::string& path, Cl
   if (!fs::is_regular_file(path, ec)) {
     return fail(ErrorCode::kNotFound, "video file {} does not exist or is not a regular file", path);
   }
-  auto capture = detail::opencv_call("opening a video file", [&] { return cv::VideoCapture(path, cv::CAP_ANY); });
+  // FFmpeg first, then OpenCV's own MJPEG-in-AVI reader (present in every build). Not CAP_ANY:
+  // it also tries the image-sequence backend, which reads "clip.avi" as a file-name pattern.
+  auto capture = detail::opencv_call("opening a video file", [&] {
+    cv::VideoCapture cap;
+    for (const int backend : {cv::CAP_FFMPEG, cv::CAP_OPENCV_MJPEG}) {
+      if (cap.open(path, backend)) break;
+    }
+    return cap;
+  });
   if (!capture) return std::unexpected(capture.error());
   if (!capture->isOpened()) {
     return fail(ErrorCode::kIo, "video file {}: no OpenCV backend can decode it", path);

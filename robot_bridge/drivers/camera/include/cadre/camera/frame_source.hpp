@@ -62,8 +62,8 @@ struct V4l2Options {
                                                              const V4l2Options& options = {},
                                                              Clock clock = steady_clock());
 
-// Any container/codec the Debian OpenCV build reads through FFmpeg (or its built-in MJPEG AVI
-// reader). kNotFound when the file is missing, kIo when no backend can open it.
+// Any container/codec the Debian OpenCV build reads through FFmpeg, else its built-in MJPEG AVI
+// reader. kNotFound when the file is missing, kIo when no backend can open it.
 [[nodiscard]] Result<std::unique_ptr<FrameSource>> open_video_file(const std::string& path,
                                                                    Clock clock = steady_clock());
 
