@@ -114,7 +114,7 @@ int main(int argc, char** argv) {
   };
   line("|bearing error|", bearing_deg, "deg");
   line("|range error|", range_pct, "% of range");
-  line("range error (signed)", range_signed_pct, "% (bias: + is too far)");
+  line("range error, signed", range_signed_pct, "% (+ is too far)");
   line("detector time", time_ms, "ms per 640x480 frame");
   return 0;
 }

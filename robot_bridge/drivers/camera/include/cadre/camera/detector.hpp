@@ -9,22 +9,27 @@
 // box whose camera-facing side is a width_m x height_m rectangle of a saturated orange. The
 // pipeline, per frame:
 //   1. 3x3 Gaussian blur, BGR -> HSV, threshold the target's HSV window (a binary mask);
-//   2. morphological opening (drops specks) then closing (fills holes that noise punches);
-//   3. external contours; each must have area >= min_area_px, rectangularity (contour area /
-//      minimum-area rotated rectangle) >= min_rectangularity, and an aspect ratio within a factor
-//      aspect_tolerance of width_m / height_m. Orange balls and cones fail rectangularity
-//      (pi/4 and 1/2); other colours never enter the mask.
-//   4. bearing = atan((cx - u) / fx) at the box's centre column (positive left, REP-103);
-//      depth Z = mean of fy * height_m / h_px and fx * width_m / w_px (pinhole, object face
-//      parallel to the image plane); range = Z / cos(bearing), the ground distance from the
-//      camera. A box that touches the image border is `truncated`: its range uses only the
-//      dimension the border does not cut, its bearing is biased towards the image centre and
-//      its confidence is scaled by 0.7.
-// Confidence in [0, 1] mixes how rectangular, how close to the expected aspect and how large
-// (relative to min_area_px) the blob is; detections below min_confidence are dropped.
-// Output order: by confidence, then left to right (deterministic). Cost: O(pixels), about
-// 1-2 ms at 640x480 on one core here (README). Thread-safety: detect() is const and keeps no
-// state, so one detector may serve several threads.
+//      morphological opening (drops specks) then closing (fills holes that noise punches);
+//   2. connected blobs of at least min_area_px; a blob is a target when it fills its bounding
+//      box (>= min_rectangularity), its rows and columns end on the box's sides (>=
+//      min_straightness), its aspect is within aspect_tolerance of width_m / height_m, and its
+//      bottom edge sits where the ground is for an object of that size (ground_tolerance, if
+//      camera_height_m > 0). Orange balls and cones fail the first two, posts the aspect,
+//      other colours never enter the mask. A blob that fails is split where its outline jumps
+//      (by columns, then by rows, two levels deep) and the pieces are tried again: a target
+//      touching a post or a ball in the image is still found.
+//   3. width and height to a fraction of a pixel from the R - B contrast profile across each
+//      edge (linear in pixel coverage, so blur does not bias it); bearing = atan((cx - u) / fx)
+//      at the box's centre column (positive left, REP-103); depth Z = mean of fy * height_m / h
+//      and fx * width_m / w (pinhole, face parallel to the image plane); range = Z / cos(bearing),
+//      the ground distance from the camera. A box that touches the image border is `truncated`:
+//      its range uses only the dimension the border does not cut, its bearing is biased towards
+//      the image centre and its confidence is scaled by 0.7.
+// Confidence in [0, 1] mixes how rectangular and straight-sided, how close to the expected
+// aspect and how large (relative to min_area_px) the blob is; below min_confidence it is dropped.
+// Output order: by confidence, then left to right (deterministic). Cost: O(pixels) plus the
+// blobs' pixels; a few ms at 640x480 on one core (README). Thread-safety: detect() is const and
+// keeps no state, so one detector may serve several threads.
 #pragma once
 
 #include <vector>
