@@ -19,3 +19,10 @@ cadre_add_test(NAME dds_component_test
 target_compile_definitions(dds_component_test PRIVATE
   CADRE_LIVELINESS_PEER="$<TARGET_FILE:liveliness_peer>")
 add_dependencies(dds_component_test liveliness_peer)
+
+# ReorgNode alone in the test process (the service's DDS loop, without cadre-reorgd).
+cadre_add_test(NAME reorg_node_component_test
+  SRCS reorg_node_test.cpp
+  DEPS cadre::reorg_node cadre::reorg_config cadre::reorg_dds cadre::dds cadre::idl cadre::testing
+  LABELS component
+  TIMEOUT 60)

@@ -1,0 +1,220 @@
+// ReorgNode alone, in this process, on real Cyclone DDS (loopback, a domain of its own): a laptop
+// agent announced by the test gets the initial goal; bad samples (an unknown agent type,
+// possesses outside [0, 1], an unknown event class or goal, an oversized string, a duplicated
+// sequence number) are rejected with a logged reason or an ack that names it, and change nothing
+// else. The node runs in a thread; the test side asserts its own liveliness while it waits.
+#include <atomic>
+#include <mutex>
+#include <thread>
+
+#include "cadre/dds/profiles.hpp"
+#include "cadre/dds/writer.hpp"
+#include "cadre/reorg/config/loader.hpp"
+#include "cadre/reorg/dds/mapping.hpp"
+#include "cadre/reorg/dds/reorg_node.hpp"
+#include "cadre/testing/dds_domain.hpp"
+#include "component_support.hpp"
+
+namespace cadre::component {
+namespace {
+
+namespace wire = reorg::wire;
+using reorg::AgentId;
+
+class ReorgNodeTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    domain_ = testing::unique_domain_id();
+    char tmpl[] = "/tmp/cadre-reorg-node-XXXXXX";
+    ASSERT_NE(::mkdtemp(tmpl), nullptr);
+    dir_ = tmpl;
+    auto org = reorg::config::load_organization(std::string{CADRE_SOURCE_DIR} + "/config/organizations/ied.yaml");
+    ASSERT_TRUE(org) << org.error().message;
+    reorg::node::NodeConfig c{.org = *org};
+    c.replica_id = "r1";
+    c.strength = 10;
+    c.lease_ms = 500;
+    c.grace_ms = 100;
+    c.journal_path = dir_ + "/r1.db";
+    c.domain_id = domain_;
+    c.log = [this](const std::string& line) {
+      std::lock_guard lock{mu_};
+      log_.push_back(line);
+    };
+    ASSERT_TRUE(node_.configure(std::move(c)));
+    runner_ = std::thread{[this] { run_result_ = node_.run(stop_).has_value(); }};
+
+    auto pp = dds::Participant::create(domain_, named("reorg-node-test"));
+    ASSERT_TRUE(pp) << pp.error().message;
+    pp_.emplace(std::move(*pp));
+    auto at = dds::Topic<cadre_AgentState>::create(*pp_, dds::kAgentsTopic, cadre_AgentState_desc,
+                                                   dds::profiles::state_topic());
+    auto et = dds::Topic<cadre_Event>::create(*pp_, dds::kEventsTopic, cadre_Event_desc, dds::profiles::queue_topic());
+    auto st = dds::Topic<cadre_Assignment>::create(*pp_, dds::kAssignmentsTopic, cadre_Assignment_desc,
+                                                   dds::profiles::owned_topic());
+    auto kt = dds::Topic<cadre_Ack>::create(*pp_, dds::kAcksTopic, cadre_Ack_desc, dds::profiles::owned_topic());
+    ASSERT_TRUE(at && et && st && kt);
+    agents_topic_.emplace(std::move(*at));
+    events_topic_.emplace(std::move(*et));
+    assignments_topic_.emplace(std::move(*st));
+    acks_topic_.emplace(std::move(*kt));
+    auto ew = dds::Writer<cadre_Event>::create(*pp_, *events_topic_, dds::profiles::sender_writer("bridge/test"));
+    auto ar = dds::Reader<cadre_Assignment>::create(*pp_, *assignments_topic_);
+    auto kr = dds::Reader<cadre_Ack>::create(*pp_, *acks_topic_);
+    ASSERT_TRUE(ew && ar && kr);
+    events_.emplace(std::move(*ew));
+    assignments_.emplace(std::move(*ar));
+    acks_.emplace(std::move(*kr));
+    auto ws = dds::Waitset::create(*pp_);
+    ASSERT_TRUE(ws);
+    ws_.emplace(std::move(*ws));
+  }
+  void TearDown() override {
+    stop_.store(true);
+    if (runner_.joinable()) runner_.join();
+    EXPECT_TRUE(run_result_) << "the node's loop failed";
+    node_.shutdown();
+    if (!HasFailure()) (void)std::system(("rm -rf '" + dir_ + "'").c_str());
+  }
+
+  // An agent of this test: its own writer (MANUAL_BY_PARTICIPANT liveliness, asserted in pump()).
+  void announce(const reorg::Agent& a) {
+    auto w = dds::Writer<cadre_AgentState>::create(*pp_, *agents_topic_,
+                                                   dds::profiles::liveliness_writer(a.id.value(), 500ms));
+    ASSERT_TRUE(w) << w.error().message;
+    ASSERT_TRUE(w->write(*wire::to_wire(wire::AgentStateMessage{a, {}, wire::agent_status::kReady, 1})));
+    state_writers_.push_back(std::move(*w));
+  }
+  void send(std::uint64_t seq, reorg::AppEvent e) {
+    ASSERT_TRUE(events_->write(*wire::to_wire(wire::EventMessage{wire::SenderId{"bridge/test"}, seq, std::move(e)})));
+  }
+
+  // Takes assignments and acks, keeps liveliness, until pred() holds (bounded).
+  bool pump(const std::function<bool()>& pred) {
+    const auto deadline = Clock::now() + kTimeout;
+    for (;;) {
+      (void)pp_->assert_liveliness();
+      (void)assignments_->for_each_taken([&](auto s) {
+        if (!s.valid()) return;
+        if (auto m = wire::from_wire(s.data())) assigned_[m->assignment.goal.value] = *m;
+      });
+      (void)acks_->for_each_taken([&](auto s) {
+        if (!s.valid()) return;
+        if (auto m = wire::from_wire(s.data()); m && m->source.value() == "bridge/test") acks_seen_.push_back(*m);
+      });
+      if (pred()) return true;
+      if (Clock::now() >= deadline) return false;
+      std::this_thread::sleep_for(20ms);
+    }
+  }
+  bool logged(const std::string& needle) {
+    std::lock_guard lock{mu_};
+    return std::any_of(log_.begin(), log_.end(), [&](const std::string& l) { return l.find(needle) != std::string::npos; });
+  }
+  std::string log_text() {
+    std::lock_guard lock{mu_};
+    std::string s;
+    for (const auto& l : log_) s += l + "\n";
+    return s;
+  }
+  std::uint64_t goal_of(const std::string& cls) const {
+    for (const auto& [g, m] : assigned_) {
+      if (m.goal_class.value() == cls) return g;
+    }
+    return 0;
+  }
+
+  std::uint32_t domain_ = 0;
+  std::string dir_;
+  reorg::node::ReorgNode node_;
+  std::atomic<bool> stop_{false};
+  bool run_result_ = true;
+  std::thread runner_;
+  std::mutex mu_;
+  std::vector<std::string> log_;
+  std::optional<dds::Participant> pp_;
+  std::optional<dds::Topic<cadre_AgentState>> agents_topic_;
+  std::optional<dds::Topic<cadre_Event>> events_topic_;
+  std::optional<dds::Topic<cadre_Assignment>> assignments_topic_;
+  std::optional<dds::Topic<cadre_Ack>> acks_topic_;
+  std::vector<dds::Writer<cadre_AgentState>> state_writers_;
+  std::optional<dds::Writer<cadre_Event>> events_;
+  std::optional<dds::Reader<cadre_Assignment>> assignments_;
+  std::optional<dds::Reader<cadre_Ack>> acks_;
+  std::optional<dds::Waitset> ws_;
+  std::map<std::uint64_t, wire::AssignmentMessage> assigned_;
+  std::vector<wire::AckMessage> acks_seen_;
+};
+
+reorg::Agent laptop() {
+  return {AgentId{"laptop"},
+          {reorg::AgentTypeId{"Laptop"}},
+          {{reorg::CapabilityId{"Communication"}, 1.0},
+           {reorg::CapabilityId{"UserInterface"}, 1.0},
+           {reorg::CapabilityId{"AreaDivisionAlgorithm"}, 1.0},
+           {reorg::CapabilityId{"HumanIdentificationDisplay"}, 1.0}},
+          {}};
+}
+
+TEST_F(ReorgNodeTest, AnAnnouncedLaptopGetsTheInitialGoalFromTheNewPrimary) {
+  announce(laptop());
+  ASSERT_TRUE(pump([&] { return goal_of("InteractWithUser") != 0; })) << log_text();
+  const auto& a = assigned_.at(goal_of("InteractWithUser"));
+  EXPECT_EQ(a.assignment.agent.value(), "laptop");
+  EXPECT_EQ(a.epoch, reorg::next_epoch(0, 10));
+  EXPECT_TRUE(node_.primary());
+}
+
+TEST_F(ReorgNodeTest, BadSamplesAreRejectedWithAReasonAndChangeNothingElse) {
+  announce(laptop());
+  ASSERT_TRUE(pump([&] { return goal_of("InteractWithUser") != 0; })) << log_text();
+  const std::uint64_t interact = goal_of("InteractWithUser");
+
+  // An unknown agent type and a possesses value outside [0, 1]: logged, not joined.
+  announce({AgentId{"toaster"}, {reorg::AgentTypeId{"Toaster"}}, {{reorg::CapabilityId{"Communication"}, 1.0}}, {}});
+  announce({AgentId{"overeager"},
+            {reorg::AgentTypeId{"Patroller"}},
+            {{reorg::CapabilityId{"Movement"}, 1.5}},
+            {}});
+  ASSERT_TRUE(pump([&] {
+    return logged("ignored agent state from 'toaster': unknown agent type 'Toaster'") &&
+           logged("ignored agent state from 'overeager'");
+  })) << log_text();
+
+  // An unknown event class: applied as a rejection, the ack names it.
+  send(1, reorg::AppEvent{reorg::EventClassId{"teleport"}, {}, reorg::GoalId{interact}});
+  ASSERT_TRUE(pump([&] { return !acks_seen_.empty() && acks_seen_.back().applied >= 1; })) << log_text();
+  EXPECT_EQ(acks_seen_.back().rejected_seq, 1u);
+  EXPECT_NE(acks_seen_.back().rejected_reason.find("teleport"), std::string::npos) << acks_seen_.back().rejected_reason;
+
+  // An unknown goal: rejected too.
+  send(2, reorg::AppEvent{reorg::EventClassId{"monitor"},
+                          {{"area", reorg::Polygon{{{0, 0}, {10, 0}, {10, 10}}}}},
+                          reorg::GoalId{9999}});
+  ASSERT_TRUE(pump([&] { return acks_seen_.back().applied >= 2; })) << log_text();
+  EXPECT_EQ(acks_seen_.back().rejected_seq, 2u);
+
+  // An oversized string never reaches the organization: logged by the mapping, not acknowledged.
+  send(3, reorg::AppEvent{reorg::EventClassId{"monitor"}, {{"note", std::string(5000, 'x')}}, reorg::GoalId{interact}});
+  ASSERT_TRUE(pump([&] { return logged("ignored event 3 from 'bridge/test'"); })) << log_text();
+
+  // A valid monitor event under the duplicated number 2 is acknowledged again, not applied: the
+  // ack of the next input (3, rejected) comes after it, and no DivideArea goal has appeared.
+  const reorg::Params square{{"area", reorg::Polygon{{{0, 0}, {100, 0}, {100, 100}, {0, 100}}}}};
+  send(2, reorg::AppEvent{reorg::EventClassId{"monitor"}, square, reorg::GoalId{interact}});
+  send(3, reorg::AppEvent{reorg::EventClassId{"teleport"}, {}, reorg::GoalId{interact}});
+  ASSERT_TRUE(pump([&] { return acks_seen_.back().applied >= 3; })) << log_text();
+  EXPECT_EQ(acks_seen_.back().rejected_seq, 3u);
+  std::this_thread::sleep_for(200ms);
+  (void)pump([] { return true; });  // whatever else arrived meanwhile
+  EXPECT_EQ(goal_of("DivideArea"), 0u) << "the duplicated input was applied";
+  // Number 4, valid: applied (DivideArea appears), so the numbering went on.
+  send(4, reorg::AppEvent{reorg::EventClassId{"monitor"}, square, reorg::GoalId{interact}});
+  ASSERT_TRUE(pump([&] { return acks_seen_.back().applied >= 4 && goal_of("DivideArea") != 0; })) << log_text();
+  EXPECT_EQ(acks_seen_.back().applied, 4u);
+  // Only the laptop holds anything; the refused agents got nothing.
+  for (const auto& [g, m] : assigned_) EXPECT_EQ(m.assignment.agent.value(), "laptop") << "goal " << g;
+}
+
+}  // namespace
+}  // namespace cadre::component
