@@ -93,9 +93,8 @@ TEST(SuspiciousObjectDetector, BearingIsRelativeToTheRobotsHeading) {
 TEST(SuspiciousObjectDetector, TwoTargetsSideBySideAreBothFound) {
   const auto found = detect({target_at(5.0, 0.8), WorldObject{.id = 2, .position = {5.0, -0.8}, .suspicious = true}});
   ASSERT_EQ(found.size(), 2U);
-  EXPECT_GT(found[0].bearing_rad * found[1].bearing_rad, -1.0);  // both reported ...
-  EXPECT_LT(std::min(found[0].bearing_rad, found[1].bearing_rad), 0.0);  // ... one right
-  EXPECT_GT(std::max(found[0].bearing_rad, found[1].bearing_rad), 0.0);  // ... one left
+  EXPECT_LT(std::min(found[0].bearing_rad, found[1].bearing_rad), 0.0);  // one right
+  EXPECT_GT(std::max(found[0].bearing_rad, found[1].bearing_rad), 0.0);  // one left
 }
 
 TEST(SuspiciousObjectDetector, EmptySceneWithClutterGivesNoDetection) {
