@@ -1,0 +1,3 @@
+# cadre::bridge_dds: a robot's presence on DDS (AgentLink). Used by cadre-bridge.
+cadre_add_library(NAME bridge_dds SRCS src/agent_link.cpp
+  PUBLIC_DEPS cadre::common cadre::reorg_dds PRIVATE_DEPS cadre::dds cadre::idl fmt::fmt)

@@ -1,0 +1,79 @@
+// AgentLink: one robot's presence on DDS (the Execution Component's side of the topics).
+// It announces the agent (cadre/agents, MANUAL_BY_PARTICIPANT liveliness, asserted every lease/5
+// and the state re-written every lease/2, see services/dds/README.md for why both), follows the
+// agent's assignments under the "highest epoch only" rule, sends the events it is given and
+// reports the acks, and publishes object reports (cadre/objects). No resending and no numbering
+// here: the bridge core's Outbox decides what to (re)send; the link only writes and reads.
+//
+//   auto link = AgentLink::create({.agent_id = "patroller-1", .types = {"Patroller"}, .domain_id = 7});
+//   (*link)->set_state(possesses, pose, status);          // whenever health or pose changes
+//   (*link)->send(EventMessage{...});                     // from the outbox
+//   LinkUpdate u = *(*link)->poll(now_ms);                // assignments held now, acks
+//
+// Epochs: a batch of assignment samples that brings a newer epoch drops every goal not
+// (re)assigned to this agent under it (LinkUpdate::held is the whole set, one epoch). A disposed
+// assignment is withdrawn; one whose writer died is kept until the next primary speaks.
+// Thread-safety: one thread.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cadre/common/error.hpp"
+#include "cadre/reorg/dds/mapping.hpp"
+
+namespace cadre::bridge_dds {
+
+struct LinkConfig {
+  std::string agent_id;
+  std::vector<std::string> types;
+  std::int64_t lease_ms = 500;
+  std::uint32_t domain_id = 0;
+};
+
+struct HeldGoal {
+  std::uint64_t goal = 0;
+  std::string role;
+  std::string goal_class;
+  reorg::Params params;
+  std::uint64_t epoch = 0;
+  bool operator==(const HeldGoal&) const = default;
+};
+
+struct LinkUpdate {
+  std::map<std::uint64_t, HeldGoal> held;  // what this agent pursues now (one epoch)
+  bool held_changed = false;
+  std::uint64_t epoch = 0;                 // the highest seen
+  std::optional<std::uint64_t> acked;      // a new ack watermark for this sender
+  std::vector<std::pair<std::uint64_t, std::string>> rejected;  // seq, reason
+  std::vector<std::string> errors;         // samples that failed validation, one line each
+};
+
+class AgentLink {
+ public:
+  [[nodiscard]] static Result<std::unique_ptr<AgentLink>> create(const LinkConfig& config);
+  ~AgentLink();
+  AgentLink(const AgentLink&) = delete;
+  AgentLink& operator=(const AgentLink&) = delete;
+
+  [[nodiscard]] const std::string& source() const;  // "bridge/<agent id>"
+  // The announced state; written at once when it changed, and every lease/2 by poll().
+  [[nodiscard]] Result<void> set_state(const std::map<std::string, double>& possesses, const reorg::wire::Pose& pose,
+                                       std::uint32_t status, std::int64_t now_ms);
+  [[nodiscard]] Result<void> send(const reorg::wire::EventMessage& event);
+  [[nodiscard]] Result<void> forget(std::uint64_t seq);  // unregister an acknowledged event
+  [[nodiscard]] Result<void> report(const reorg::wire::ObjectReportMessage& object);
+  [[nodiscard]] Result<LinkUpdate> poll(std::int64_t now_ms);
+
+  struct Impl;
+
+ private:
+  explicit AgentLink(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cadre::bridge_dds

@@ -1,0 +1,213 @@
+#include "cadre/bridge_dds/agent_link.hpp"
+
+#include <algorithm>
+#include <set>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "cadre/dds/entity.hpp"
+#include "cadre/dds/profiles.hpp"
+#include "cadre/dds/reader.hpp"
+#include "cadre/dds/writer.hpp"
+
+namespace cadre::bridge_dds {
+
+namespace cd = ::cadre::dds;
+namespace wire = ::cadre::reorg::wire;
+
+struct AgentLink::Impl {
+  LinkConfig config;
+  std::string source;
+  std::optional<cd::Participant> participant;
+  std::optional<cd::Topic<cadre_AgentState>> agents_topic;
+  std::optional<cd::Topic<cadre_Event>> events_topic;
+  std::optional<cd::Topic<cadre_Assignment>> assignments_topic;
+  std::optional<cd::Topic<cadre_Ack>> acks_topic;
+  std::optional<cd::Topic<cadre_ObjectReport>> objects_topic;
+  std::optional<cd::Writer<cadre_AgentState>> state_writer;
+  std::optional<cd::Writer<cadre_Event>> event_writer;
+  std::optional<cd::Writer<cadre_ObjectReport>> object_writer;
+  std::optional<cd::Reader<cadre_Assignment>> assignments_reader;
+  std::optional<cd::Reader<cadre_Ack>> acks_reader;
+
+  wire::AgentStateMessage state;
+  std::int64_t last_state_ms = 0;
+  std::int64_t last_assert_ms = 0;
+  std::map<std::uint64_t, HeldGoal> held;
+  std::uint64_t highest_epoch = 0;
+  std::uint64_t acked = 0;
+  std::map<std::uint64_t, reorg::wire::EventMessage> sent;  // for unregister by key
+
+  Result<void> write_state(std::int64_t now_ms) {
+    ++state.heartbeat;
+    auto w = wire::to_wire(state);
+    if (auto ok = state_writer->write(*w); !ok) return ok;
+    last_state_ms = now_ms;
+    return {};
+  }
+  void take_assignments(LinkUpdate& u);
+  void take_acks(LinkUpdate& u);
+};
+
+AgentLink::AgentLink(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+AgentLink::~AgentLink() = default;
+
+const std::string& AgentLink::source() const { return impl_->source; }
+
+Result<std::unique_ptr<AgentLink>> AgentLink::create(const LinkConfig& config) {
+  if (config.agent_id.empty()) return fail(ErrorCode::kInvalidInput, "agent id: must not be empty");
+  if (config.types.empty()) return fail(ErrorCode::kInvalidInput, "agent types: at least one");
+  if (config.lease_ms < 10) return fail(ErrorCode::kInvalidInput, "lease: {} ms is below 10 ms", config.lease_ms);
+  auto impl = std::make_unique<Impl>();
+  impl->config = config;
+  impl->source = "bridge/" + config.agent_id;
+  cd::ParticipantOptions po;
+  po.name = "cadre-bridge/" + config.agent_id;
+  po.user_data = config.agent_id;
+  auto pp = cd::Participant::create(config.domain_id, po);
+  if (!pp) return fail(pp.error().code, "participant (domain {}): {}", config.domain_id, pp.error().message);
+  impl->participant.emplace(std::move(*pp));
+  const cd::Participant& p = *impl->participant;
+
+#define CADRE_TRY_EMPLACE(slot, expr)                                \
+  do {                                                               \
+    auto r_ = (expr);                                                \
+    if (!r_) return fail(r_.error().code, "{}", r_.error().message); \
+    (slot).emplace(std::move(*r_));                                  \
+  } while (false)
+  CADRE_TRY_EMPLACE(impl->agents_topic, cd::Topic<cadre_AgentState>::create(p, cd::kAgentsTopic, cadre_AgentState_desc,
+                                                                            cd::profiles::state_topic()));
+  CADRE_TRY_EMPLACE(impl->events_topic,
+                    cd::Topic<cadre_Event>::create(p, cd::kEventsTopic, cadre_Event_desc, cd::profiles::queue_topic()));
+  CADRE_TRY_EMPLACE(impl->assignments_topic,
+                    cd::Topic<cadre_Assignment>::create(p, cd::kAssignmentsTopic, cadre_Assignment_desc,
+                                                        cd::profiles::owned_topic()));
+  CADRE_TRY_EMPLACE(impl->acks_topic,
+                    cd::Topic<cadre_Ack>::create(p, cd::kAcksTopic, cadre_Ack_desc, cd::profiles::owned_topic()));
+  CADRE_TRY_EMPLACE(impl->objects_topic, cd::Topic<cadre_ObjectReport>::create(p, cd::kObjectsTopic,
+                                                                               cadre_ObjectReport_desc,
+                                                                               cd::profiles::state_topic()));
+  CADRE_TRY_EMPLACE(impl->assignments_reader, cd::Reader<cadre_Assignment>::create(p, *impl->assignments_topic));
+  CADRE_TRY_EMPLACE(impl->acks_reader, cd::Reader<cadre_Ack>::create(p, *impl->acks_topic));
+  CADRE_TRY_EMPLACE(impl->event_writer,
+                    cd::Writer<cadre_Event>::create(p, *impl->events_topic, cd::profiles::sender_writer(impl->source)));
+  CADRE_TRY_EMPLACE(impl->object_writer, cd::Writer<cadre_ObjectReport>::create(
+                                             p, *impl->objects_topic, cd::profiles::sender_writer(impl->source)));
+  CADRE_TRY_EMPLACE(impl->state_writer,
+                    cd::Writer<cadre_AgentState>::create(
+                        p, *impl->agents_topic,
+                        cd::profiles::liveliness_writer(config.agent_id, std::chrono::milliseconds{config.lease_ms})));
+#undef CADRE_TRY_EMPLACE
+  impl->state.agent.id = reorg::AgentId{config.agent_id};
+  for (const auto& t : config.types) impl->state.agent.types.emplace_back(t);
+  return std::unique_ptr<AgentLink>{new AgentLink{std::move(impl)}};
+}
+
+Result<void> AgentLink::set_state(const std::map<std::string, double>& possesses, const wire::Pose& pose,
+                                  std::uint32_t status, std::int64_t now_ms) {
+  Impl& n = *impl_;
+  std::map<reorg::CapabilityId, double> caps;
+  for (const auto& [c, v] : possesses) caps[reorg::CapabilityId{c}] = std::clamp(v, 0.0, 1.0);
+  const bool changed = caps != n.state.agent.possesses || status != n.state.status || n.last_state_ms == 0;
+  n.state.agent.possesses = std::move(caps);
+  n.state.pose = pose;
+  n.state.status = status;
+  if (changed) return n.write_state(now_ms);
+  return {};
+}
+
+Result<void> AgentLink::send(const wire::EventMessage& event) {
+  auto w = wire::to_wire(event);
+  if (auto ok = impl_->event_writer->write(*w); !ok) return ok;
+  impl_->sent.insert_or_assign(event.seq, event);
+  return {};
+}
+
+Result<void> AgentLink::forget(std::uint64_t seq) {
+  auto it = impl_->sent.find(seq);
+  if (it == impl_->sent.end()) return {};
+  auto w = wire::to_wire(it->second);
+  impl_->sent.erase(it);
+  return impl_->event_writer->unregister(*w);
+}
+
+Result<void> AgentLink::report(const wire::ObjectReportMessage& object) {
+  auto w = wire::to_wire(object);
+  return impl_->object_writer->write(*w);
+}
+
+void AgentLink::Impl::take_assignments(LinkUpdate& u) {
+  std::vector<wire::AssignmentMessage> batch;
+  std::vector<std::uint64_t> disposed;
+  auto drained = assignments_reader->for_each_taken([&](auto s) {
+    if (!s.valid()) {
+      if (s.instance_state() == cd::InstanceState::kDisposed) disposed.push_back(s->goal_id);
+      return;
+    }
+    auto m = wire::from_wire(s.data());
+    if (!m) {
+      u.errors.push_back(fmt::format("ignored assignment: {}", m.error().message));
+      return;
+    }
+    batch.push_back(std::move(*m));
+  });
+  if (!drained) u.errors.push_back(fmt::format("assignments: {}", drained.error().message));
+  std::uint64_t newest = highest_epoch;
+  for (const auto& m : batch) newest = std::max(newest, m.epoch);
+  const auto before = held;
+  if (newest > highest_epoch) {
+    highest_epoch = newest;
+    std::set<std::uint64_t> kept;
+    for (const auto& m : batch) {
+      if (m.epoch == highest_epoch && m.assignment.agent.value() == config.agent_id) kept.insert(m.assignment.goal.value);
+    }
+    std::erase_if(held, [&](const auto& kv) { return !kept.contains(kv.first); });
+  }
+  for (const auto& m : batch) {
+    if (m.epoch < highest_epoch) continue;
+    const std::uint64_t goal = m.assignment.goal.value;
+    if (m.assignment.agent.value() == config.agent_id) {
+      held[goal] = HeldGoal{goal, m.assignment.role.value(), m.goal_class.value(), m.params, m.epoch};
+    } else {
+      held.erase(goal);
+    }
+  }
+  for (std::uint64_t g : disposed) held.erase(g);
+  u.held_changed = held != before;
+}
+
+void AgentLink::Impl::take_acks(LinkUpdate& u) {
+  auto drained = acks_reader->for_each_taken([&](auto s) {
+    if (!s.valid()) return;
+    auto m = wire::from_wire(s.data());
+    if (!m) {
+      u.errors.push_back(fmt::format("ignored ack: {}", m.error().message));
+      return;
+    }
+    if (m->source.value() != source || m->applied <= acked) return;
+    if (m->rejected_seq > acked) u.rejected.emplace_back(m->rejected_seq, m->rejected_reason);
+    acked = m->applied;
+    u.acked = acked;
+  });
+  if (!drained) u.errors.push_back(fmt::format("acks: {}", drained.error().message));
+}
+
+Result<LinkUpdate> AgentLink::poll(std::int64_t now_ms) {
+  Impl& n = *impl_;
+  LinkUpdate u;
+  if (now_ms - n.last_assert_ms >= std::max<std::int64_t>(1, n.config.lease_ms / 5)) {
+    if (auto ok = n.participant->assert_liveliness(); !ok) return std::unexpected(ok.error());
+    n.last_assert_ms = now_ms;
+  }
+  if (n.last_state_ms != 0 && now_ms - n.last_state_ms >= std::max<std::int64_t>(1, n.config.lease_ms / 2)) {
+    if (auto ok = n.write_state(now_ms); !ok) return std::unexpected(ok.error());
+  }
+  n.take_assignments(u);
+  n.take_acks(u);
+  u.held = n.held;
+  u.epoch = n.highest_epoch;
+  return u;
+}
+
+}  // namespace cadre::bridge_dds
