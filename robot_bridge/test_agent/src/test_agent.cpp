@@ -1,6 +1,7 @@
 #include "cadre/test_agent/test_agent.hpp"
 
 #include <charconv>
+#include <chrono>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -8,15 +9,11 @@
 
 #include <fmt/format.h>
 
-#include "cadre/dds/entity.hpp"
-#include "cadre/dds/profiles.hpp"
-#include "cadre/dds/reader.hpp"
-#include "cadre/dds/writer.hpp"
+#include "cadre/bridge_dds/agent_link.hpp"
 #include "cadre/reorg/dds/mapping.hpp"
 
 namespace cadre::test_agent {
 
-namespace cd = ::cadre::dds;
 namespace wire = ::cadre::reorg::wire;
 using reorg::AgentId;
 using reorg::GoalId;
@@ -105,136 +102,56 @@ Result<std::map<std::string, double>> parse_possesses(const std::string& text) {
 struct TestAgent::Impl {
   Config config;
   Output out;
-  std::string source;  // "bridge/<id>"
-  std::optional<cd::Participant> participant;
-  std::optional<cd::Topic<cadre_AgentState>> agents_topic;
-  std::optional<cd::Topic<cadre_Event>> events_topic;
-  std::optional<cd::Topic<cadre_Assignment>> assignments_topic;
-  std::optional<cd::Topic<cadre_Ack>> acks_topic;
-  std::optional<cd::Writer<cadre_AgentState>> state_writer;
-  std::optional<cd::Writer<cadre_Event>> event_writer;
-  std::optional<cd::Reader<cadre_Assignment>> assignments_reader;
-  std::optional<cd::Reader<cadre_Ack>> acks_reader;
-
-  struct Held {
-    std::string role;
-    std::string cls;
-    std::uint64_t epoch = 0;
-  };
-  std::map<std::uint64_t, Held> held;  // goal id -> what this agent pursues
+  std::unique_ptr<bridge_dds::AgentLink> link;
+  std::map<std::uint64_t, bridge_dds::HeldGoal> held;  // goal id -> what this agent pursues
   std::uint64_t highest_epoch = 0;
   std::uint64_t next_seq = 1;
-  std::uint64_t acked = 0;
   struct Pending {
-    cd::OwnedSample<cadre_Event> sample;
+    wire::EventMessage event;
     std::int64_t sent_ms = 0;
   };
   std::map<std::uint64_t, Pending> unacked;
-  std::int64_t last_assert_ms = 0;
 
   Result<void> send(wire::EventBody body, std::int64_t now_ms) {
-    wire::EventMessage m{wire::SenderId{source}, next_seq, std::move(body)};
-    Pending p{wire::to_wire(m), now_ms};
-    if (auto ok = event_writer->write(*p.sample); !ok) return ok;
-    unacked.emplace(next_seq, std::move(p));
+    wire::EventMessage m{wire::SenderId{link->source()}, next_seq, std::move(body)};
+    if (auto ok = link->send(m); !ok) return ok;
+    unacked.emplace(next_seq, Pending{std::move(m), now_ms});
     ++next_seq;
     return {};
   }
 
-  // Never two epochs at once: a batch that brings a newer epoch first prints `epoch N`, then
-  // withdraws every goal the newer primary does not (re)assign to this agent in that batch, then
-  // prints what it assigns (goals kept across the change are stated again with the new epoch).
-  // A take-over writes every assignment at once, so a kept goal usually arrives in the same
-  // batch; if not, it is withdrawn and assigned again.
-  void take_assignments() {
-    std::vector<wire::AssignmentMessage> batch;
-    std::vector<std::uint64_t> disposed;
-    auto drained = assignments_reader->for_each_taken([&](auto s) {
-      if (!s.valid()) {
-        // Disposed: withdrawn. No writers: the primary died; its successor will say more.
-        if (s.instance_state() == cd::InstanceState::kDisposed) disposed.push_back(s->goal_id);
-        return;
-      }
-      auto m = wire::from_wire(s.data());
-      if (!m) {
-        out(fmt::format("error ignored assignment: {}", m.error().message));
-        return;
-      }
-      batch.push_back(std::move(*m));
-    });
-    if (!drained) out(fmt::format("error assignments: {}", drained.error().message));
-    std::uint64_t newest = highest_epoch;
-    for (const auto& m : batch) newest = std::max(newest, m.epoch);
-    if (newest > highest_epoch) {
-      highest_epoch = newest;
+  // Prints what changed, never two epochs at once: `epoch N` first, then what the newer
+  // primary did not keep (withdrawn), then what it assigns (goals kept across the change are
+  // stated again with the new epoch). AgentLink applies the epoch rule itself.
+  void report(const bridge_dds::LinkUpdate& u) {
+    for (const auto& e : u.errors) out("error " + e);
+    if (u.epoch > highest_epoch) {
+      highest_epoch = u.epoch;
       out(fmt::format("epoch {}", highest_epoch));
-      std::set<std::uint64_t> kept;
-      for (const auto& m : batch) {
-        if (m.epoch == highest_epoch && m.assignment.agent.value() == config.agent_id) kept.insert(m.assignment.goal.value);
-      }
-      for (auto it = held.begin(); it != held.end();) {
-        if (kept.contains(it->first)) {
-          ++it;
-          continue;
-        }
-        out(fmt::format("withdrawn {}", it->first));
-        it = held.erase(it);
+    }
+    for (const auto& [goal, h] : held) {
+      if (!u.held.contains(goal)) out(fmt::format("withdrawn {}", goal));
+    }
+    for (const auto& [goal, h] : u.held) {
+      auto it = held.find(goal);
+      if (it == held.end() || it->second.role != h.role || it->second.epoch != h.epoch) {
+        out(fmt::format("assigned {} {} {} {}", goal, h.role, h.goal_class, h.epoch));
       }
     }
-    for (const auto& m : batch) {
-      if (m.epoch < highest_epoch) continue;
-      const std::uint64_t goal = m.assignment.goal.value;
-      if (m.assignment.agent.value() == config.agent_id) {
-        Held h{m.assignment.role.value(), m.goal_class.value(), m.epoch};
-        auto it = held.find(goal);
-        if (it == held.end() || it->second.role != h.role || it->second.epoch != h.epoch) {
-          out(fmt::format("assigned {} {} {} {}", goal, h.role, h.cls, h.epoch));
-        }
-        held[goal] = std::move(h);
-      } else if (held.erase(goal) > 0) {
-        out(fmt::format("withdrawn {}", goal));
-      }
-    }
-    for (std::uint64_t goal : disposed) {
-      if (held.erase(goal) > 0) out(fmt::format("withdrawn {}", goal));
-    }
-  }
-
-  void take_acks() {
-    auto drained = acks_reader->for_each_taken([&](auto s) {
-      if (!s.valid()) return;
-      auto m = wire::from_wire(s.data());
-      if (!m) {
-        out(fmt::format("error ignored ack: {}", m.error().message));
-        return;
-      }
-      if (m->source.value() != source || m->applied <= acked) return;
-      if (m->rejected_seq > acked) out(fmt::format("rejected {} {}", m->rejected_seq, m->rejected_reason));
-      acked = m->applied;
-      out(fmt::format("acked {}", acked));
-      for (auto it = unacked.begin(); it != unacked.end() && it->first <= acked;) {
-        (void)event_writer->unregister(*it->second.sample);  // nobody needs it any more
+    held = u.held;
+    for (const auto& [seq, reason] : u.rejected) out(fmt::format("rejected {} {}", seq, reason));
+    if (u.acked) {
+      out(fmt::format("acked {}", *u.acked));
+      for (auto it = unacked.begin(); it != unacked.end() && it->first <= *u.acked;) {
+        (void)link->forget(it->first);  // nobody needs it any more
         it = unacked.erase(it);
       }
-    });
-    if (!drained) out(fmt::format("error acks: {}", drained.error().message));
+    }
   }
 };
 
 TestAgent::TestAgent(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-
-TestAgent::~TestAgent() {
-  if (!impl_) return;
-  impl_->acks_reader.reset();
-  impl_->assignments_reader.reset();
-  impl_->event_writer.reset();
-  impl_->state_writer.reset();
-  impl_->acks_topic.reset();
-  impl_->assignments_topic.reset();
-  impl_->events_topic.reset();
-  impl_->agents_topic.reset();
-  if (impl_->participant) (void)impl_->participant->reset();
-}
+TestAgent::~TestAgent() = default;
 
 Result<std::unique_ptr<TestAgent>> TestAgent::create(const Config& config, Output out) {
   if (config.agent_id.empty()) return fail(ErrorCode::kInvalidInput, "agent id: must not be empty");
@@ -243,50 +160,15 @@ Result<std::unique_ptr<TestAgent>> TestAgent::create(const Config& config, Outpu
   auto impl = std::make_unique<Impl>();
   impl->config = config;
   impl->out = std::move(out);
-  impl->source = "bridge/" + config.agent_id;
-
-  cd::ParticipantOptions po;
-  po.name = "cadre-test-agent/" + config.agent_id;
-  po.user_data = config.agent_id;
-  auto pp = cd::Participant::create(config.domain_id, po);
-  if (!pp) return fail(pp.error().code, "participant (domain {}): {}", config.domain_id, pp.error().message);
-  impl->participant.emplace(std::move(*pp));
-  const cd::Participant& p = *impl->participant;
-
-#define CADRE_TRY_EMPLACE(slot, expr)                                \
-  do {                                                               \
-    auto r_ = (expr);                                                \
-    if (!r_) return fail(r_.error().code, "{}", r_.error().message); \
-    (slot).emplace(std::move(*r_));                                  \
-  } while (false)
-
-  CADRE_TRY_EMPLACE(impl->agents_topic, cd::Topic<cadre_AgentState>::create(p, cd::kAgentsTopic, cadre_AgentState_desc,
-                                                                            cd::profiles::state_topic()));
-  CADRE_TRY_EMPLACE(impl->events_topic,
-                    cd::Topic<cadre_Event>::create(p, cd::kEventsTopic, cadre_Event_desc, cd::profiles::queue_topic()));
-  CADRE_TRY_EMPLACE(impl->assignments_topic,
-                    cd::Topic<cadre_Assignment>::create(p, cd::kAssignmentsTopic, cadre_Assignment_desc,
-                                                        cd::profiles::owned_topic()));
-  CADRE_TRY_EMPLACE(impl->acks_topic,
-                    cd::Topic<cadre_Ack>::create(p, cd::kAcksTopic, cadre_Ack_desc, cd::profiles::owned_topic()));
-  CADRE_TRY_EMPLACE(impl->assignments_reader, cd::Reader<cadre_Assignment>::create(p, *impl->assignments_topic));
-  CADRE_TRY_EMPLACE(impl->acks_reader, cd::Reader<cadre_Ack>::create(p, *impl->acks_topic));
-  CADRE_TRY_EMPLACE(impl->event_writer,
-                    cd::Writer<cadre_Event>::create(p, *impl->events_topic, cd::profiles::sender_writer(impl->source)));
-  CADRE_TRY_EMPLACE(impl->state_writer,
-                    cd::Writer<cadre_AgentState>::create(
-                        p, *impl->agents_topic,
-                        cd::profiles::liveliness_writer(config.agent_id, std::chrono::milliseconds{config.lease_ms})));
-#undef CADRE_TRY_EMPLACE
-
-  wire::AgentStateMessage st;
-  st.agent.id = AgentId{config.agent_id};
-  for (const auto& t : config.types) st.agent.types.emplace_back(t);
-  for (const auto& [c, v] : config.possesses) st.agent.possesses[reorg::CapabilityId{c}] = v;
-  st.status = wire::agent_status::kReady;
-  st.heartbeat = 1;
-  auto sample = wire::to_wire(st);
-  if (auto ok = impl->state_writer->write(*sample); !ok) return fail(ok.error().code, "{}", ok.error().message);
+  auto link = bridge_dds::AgentLink::create({config.agent_id, config.types, config.lease_ms, config.domain_id});
+  if (!link) return std::unexpected(link.error());
+  impl->link = std::move(*link);
+  const auto now = std::chrono::duration_cast<std::chrono::milliseconds>(
+                       std::chrono::steady_clock::now().time_since_epoch())
+                       .count();
+  if (auto ok = impl->link->set_state(config.possesses, {}, wire::agent_status::kReady, now); !ok) {
+    return std::unexpected(ok.error());
+  }
   return std::unique_ptr<TestAgent>{new TestAgent{std::move(impl)}};
 }
 
@@ -323,15 +205,12 @@ Result<void> TestAgent::handle_line(const std::string& line, std::int64_t now_ms
 
 Result<void> TestAgent::poll(std::int64_t now_ms) {
   Impl& n = *impl_;
-  if (now_ms - n.last_assert_ms >= std::max<std::int64_t>(1, n.config.lease_ms / 5)) {
-    if (auto ok = n.participant->assert_liveliness(); !ok) return ok;
-    n.last_assert_ms = now_ms;
-  }
-  n.take_assignments();
-  n.take_acks();
+  auto u = n.link->poll(now_ms);
+  if (!u) return std::unexpected(u.error());
+  n.report(*u);
   for (auto& [seq, pending] : n.unacked) {
     if (now_ms - pending.sent_ms < n.config.resend_ms) continue;
-    if (auto ok = n.event_writer->write(*pending.sample); !ok) return ok;
+    if (auto ok = n.link->send(pending.event); !ok) return ok;
     pending.sent_ms = now_ms;
   }
   return {};
