@@ -29,6 +29,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -55,6 +56,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 const Clock::time_point kStart = Clock::now();
+
+// SIGTERM/SIGINT: every wait ends, the benches return, and the Scenes kill their children.
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
 
 // Microseconds since the harness started.
 std::int64_t now_us() {
@@ -317,13 +322,13 @@ class Scene {
     const std::int64_t until = now_us() + timeout_us;
     while (true) {
       if (done()) return now_us();
-      if (now_us() > until) return std::nullopt;
+      if (now_us() > until || g_stop.load()) return std::nullopt;
       pump(20);
     }
   }
   void idle(std::int64_t us) {
     const std::int64_t until = now_us() + us;
-    while (now_us() < until) pump(static_cast<int>(std::max<std::int64_t>(1, (until - now_us()) / 1000)));
+    while (now_us() < until && !g_stop.load()) pump(static_cast<int>(std::max<std::int64_t>(1, (until - now_us()) / 1000)));
   }
 
  private:
@@ -537,7 +542,7 @@ bool bench_a(const Options& o, std::vector<std::string>& report) {
   }
   std::vector<double> total, first, detect, reassign, seen, detect_to_seen;
   int next_id = 4;
-  for (int trial = 1; trial <= o.trials; ++trial) {
+  for (int trial = 1; trial <= o.trials && !g_stop.load(); ++trial) {
     Child* killed = most_loaded(t.patrollers);
     const std::set<std::uint64_t> orphans = killed->held_of("PatrolArea");
     std::vector<Child*> survivors;
@@ -558,7 +563,7 @@ bool bench_a(const Options& o, std::vector<std::string>& report) {
       }
     }
     auto lost = reorgd.find(1, "agent '" + killed->name() + "' liveliness lost", t0);
-    sc.idle(50'000);  // the observer's lines
+    sc.idle(500'000);  // the observer's lines (it may be later than the agents)
     auto obs = observed_all(observer, orphans, t0, [&](const Observed& x) { return x.agent != killed->name(); });
     if (obs) seen.push_back(ms(*obs - t0));
     if (obs && lost) detect_to_seen.push_back(ms(*obs - lost->t_us));
@@ -590,7 +595,7 @@ bool bench_a(const Options& o, std::vector<std::string>& report) {
 bool bench_b(const Options& o, std::vector<std::string>& report) {
   std::vector<double> total, epochs, detect, takeover, after_takeover, seen, takeover_to_seen;
   int moved_total = 0;
-  for (int trial = 1; trial <= o.trials; ++trial) {
+  for (int trial = 1; trial <= o.trials && !g_stop.load(); ++trial) {
     Scene sc{o, fmt::format("b{}", trial)};
     std::map<std::string, Child*> replicas;
     replicas["r1"] = &sc.spawn_reorgd("r1", 30);
@@ -641,7 +646,7 @@ bool bench_b(const Options& o, std::vector<std::string>& report) {
       report.push_back(fmt::format("(b) trial {}: the agents did not follow a new primary (logs: {})", trial, sc.dir()));
       return false;
     }
-    sc.idle(50'000);  // the observer's lines
+    sc.idle(500'000);  // the observer's lines (it may be later than the agents)
     std::set<std::uint64_t> all_goals = t.areas;
     all_goals.insert(t.interact);
     all_goals.insert(t.divide);
@@ -833,6 +838,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   std::signal(SIGPIPE, SIG_IGN);
+  std::signal(SIGTERM, on_signal);
+  std::signal(SIGINT, on_signal);
   cadre::testing::use_loopback_config();
   if (!o.keep.empty()) ::mkdir(o.keep.c_str(), 0755);
   std::printf("reorgd_bench: lease %lld ms, grace %lld ms, %d trials; CYCLONEDDS_URI=%s; loadavg at start: %s\n",
@@ -861,5 +868,5 @@ int main(int argc, char** argv) {
     if (l.rfind("| ", 0) != 0) table = false;
     std::puts(l.c_str());
   }
-  return ok ? 0 : 1;
+  return ok && !g_stop.load() ? 0 : 1;
 }
