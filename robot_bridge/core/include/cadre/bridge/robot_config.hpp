@@ -1,0 +1,156 @@
+// A robot's configuration (config/robots/*.yaml, schema in config/robots/README.md): who it is,
+// which devices it has, how its role behaviours are tuned, where its safe zone is.
+//
+//   auto cfg = load_robot_config("config/robots/patroller.yaml");            // shape only
+//   auto cfg = load_robot_config("config/robots/patroller.yaml", &org);      // + names vs ied.yaml
+//   if (!cfg) { fmt::print(stderr, "{}\n", cfg.error().message); return 2; }
+//
+// Errors are the house format, one line per problem (at most 20), 1-based:
+//   "FILE:LINE:COL: error: WHAT, expected EXPECTED"
+// (the reader of services/reorg/config, so unknown keys list the allowed ones and suggest the
+// closest; numbers, booleans and ids follow config/README.md's rules). With an organization,
+// agent types and role names are checked against it too. kIo when the file cannot be read.
+// Never throws. Thread-safety: pure functions.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "cadre/bridge/geometry.hpp"
+#include "cadre/bridge/path_follower.hpp"
+#include "cadre/common/error.hpp"
+#include "cadre/reorg/ids.hpp"
+#include "cadre/reorg/organization.hpp"
+
+namespace cadre::bridge {
+
+// The role behaviours this library has, by the IED organization's role names.
+inline constexpr std::string_view kPatroller = "Patroller";
+inline constexpr std::string_view kMachineIdentifier = "MachineIdentifier";
+inline constexpr std::string_view kDefuser = "Defuser";
+inline constexpr std::string_view kAreaDivider = "AreaDivider";
+
+// The IED organization's capabilities (config/organizations/ied.yaml), as the health model names them.
+inline constexpr std::string_view kCommunication = "Communication";
+inline constexpr std::string_view kMovement = "Movement";
+inline constexpr std::string_view kSuspiciousObjectDetection = "SuspiciousObjectDetection";
+inline constexpr std::string_view kExplosiveDeviceDetection = "ExplosiveDeviceDetection";
+inline constexpr std::string_view kExplosiveDeviceDisposal = "ExplosiveDeviceDisposal";
+inline constexpr std::string_view kAreaDivisionAlgorithm = "AreaDivisionAlgorithm";
+
+struct BaseDevice {
+  enum class Transport { kSerial, kTcp };
+  Transport transport = Transport::kTcp;
+  std::string serial_path;       // kSerial: /dev/ttyS0
+  std::uint32_t baud = 9600;     // kSerial
+  std::string host;              // kTcp
+  std::uint16_t port = 8101;     // kTcp
+};
+
+struct CanDevice {
+  std::string interface;                   // can0
+  std::optional<std::uint8_t> trace_detector;  // CANopen node id, when the robot has one
+  std::optional<std::uint8_t> gripper;
+};
+
+struct CameraDevice {
+  std::string source;                               // /dev/video0, a video file, an image folder
+  Eigen::Vector3d mount = Eigen::Vector3d::Zero();  // x, y (m) and yaw (rad) in the robot frame
+};
+
+struct Devices {
+  std::optional<BaseDevice> base;
+  std::optional<CanDevice> can;
+  std::optional<CameraDevice> camera;
+  [[nodiscard]] bool has_trace_detector() const { return can && can->trace_detector; }
+  [[nodiscard]] bool has_gripper() const { return can && can->gripper; }
+};
+
+// How device health becomes possesses values (health.hpp).
+struct HealthParams {
+  double stall_factor = 0.3;         // Movement while a wheel is stalled
+  double battery_low_v = 11.5;       // Movement falls linearly below this ...
+  double battery_empty_v = 10.5;     // ... and is 0 at or below this
+  double camera_min_score = 0.2;     // SuspiciousObjectDetection is 0 below this camera score
+  double hysteresis = 0.1;           // a value is re-reported when it moved this much (or hit 0 / 1)
+};
+
+struct PatrollerParams {
+  double rate_hz = 10.0;
+  FollowerParams follower;
+  double sweep_width = 2.0;          // m between coverage lines (twice the detector's useful half-width)
+  double dedupe_radius = 1.5;        // m: detections closer than this to a known object are that object
+  double min_confidence = 0.5;       // detections below are ignored
+  double max_range = 8.0;            // m: detections farther are ignored
+  bool only_in_area = true;          // report only objects inside the assigned area
+  bool repeat = true;                // patrol again after each pass (PatrolArea is never "achieved")
+};
+
+struct IdentifierParams {
+  double rate_hz = 5.0;
+  FollowerParams follower;
+  double standoff = 0.6;             // m from the object where the sample is taken
+  int samples = 3;                   // readings averaged
+  double defuse_ppb = 400.0;         // mean concentration at or above (and confident): an IED -> defuse
+  double inert_ppb = 50.0;           // mean concentration at or below (and confident): inert -> achieved
+  double min_confidence = 0.6;       // mean confidence (0..1) needed for either decision
+  double sample_timeout_s = 10.0;    // no readings for this long: uncertain
+  double approach_timeout_s = 180.0; // base time (while this role has the base) to reach the object
+};
+
+struct DefuserParams {
+  double rate_hz = 5.0;
+  FollowerParams follower;
+  double grip_distance = 0.35;       // m from the object's centre to the gripper pose
+  double backoff_distance = 0.5;     // m reversed after releasing
+  double backoff_speed = 0.15;       // m/s
+  double gripper_timeout_s = 8.0;    // for each open / close
+  int grip_attempts = 2;
+  double approach_timeout_s = 300.0;
+};
+
+struct AreaDividerParams {
+  double rate_hz = 1.0;
+  int areas = 0;                     // 0: one per capable patroller in the team
+  double team_wait_s = 3.0;          // with no capable patroller known, wait this long, then make one area
+  std::vector<std::string> patroller_requires{"Communication", "Movement", "SuspiciousObjectDetection"};
+};
+
+struct SafeZone {
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();
+  double radius = 2.0;
+};
+
+struct RobotConfig {
+  reorg::AgentId id;
+  std::vector<reorg::AgentTypeId> agent_types;
+  std::string description;
+  Devices devices;
+  // Capabilities that are software on this robot, with their constant value (AreaDivisionAlgorithm).
+  std::map<reorg::CapabilityId, double> software;
+  HealthParams health;
+  // Present when the robot may play the role; values default as above.
+  std::optional<PatrollerParams> patroller;
+  std::optional<IdentifierParams> identifier;
+  std::optional<DefuserParams> defuser;
+  std::optional<AreaDividerParams> area_divider;
+  std::optional<SafeZone> safe_zone;
+  std::string state_file;            // the outbox's sequence state; empty: "<id>.outbox.json" beside the app
+  std::string file;                  // where it was loaded from
+
+  // The rate of a role this robot plays; nullopt for a role it has no behaviour for.
+  [[nodiscard]] std::optional<double> rate_hz(const reorg::RoleId& role) const;
+};
+
+[[nodiscard]] Result<RobotConfig> parse_robot_config(std::string_view yaml_text, const std::string& file_name,
+                                                     const reorg::Organization* org = nullptr);
+[[nodiscard]] Result<RobotConfig> load_robot_config(const std::string& path,
+                                                    const reorg::Organization* org = nullptr);
+
+}  // namespace cadre::bridge

@@ -1,0 +1,144 @@
+// The IED organization's robot role behaviours (config/organizations/ied.yaml, paper section 3.2).
+//
+//   auto b = make_behaviour(RoleId{"Patroller"}, cfg, "patroller-1.7");   // nullptr: not played here
+//
+// Patroller (PatrolArea{area_id, area}): walks a boustrophedon coverage path over its area
+//   (geometry.hpp) with pure pursuit; for each confident detection it computes the object's world
+//   position from pose, camera mount, bearing and range and raises
+//   identify{object, position} once per object (a detection within dedupe_radius of an object it
+//   or anyone else already reported is that object; with only_in_area, objects outside its area
+//   are left to that area's patroller). After a pass it starts again and yields the base to a
+//   role of equal priority (repeat), or reports achieved (repeat: false).
+// MachineIdentifier (MachineIdentification{object, position}): drives to `standoff` from the
+//   object, holds still, takes `samples` trace readings and decides on their means:
+//     confidence >= min_confidence and concentration >= defuse_ppb  -> raise defuse, achieved
+//     confidence >= min_confidence and concentration <= inert_ppb   -> (inert) achieved
+//     otherwise (also: faults, no reading within sample_timeout_s)  -> raise uncertain, achieved
+//   Not reaching the object within approach_timeout_s of base time -> failed.
+// Defuser (DefuseIED{object, position}): drives to grip_distance from the object, opens the
+//   gripper, closes it (holding = gripped; closed without an object = missed, retried up to
+//   grip_attempts), carries the object into the safe zone, opens, backs off backoff_distance,
+//   achieved. A gripper fault, a drop while carrying or a timeout -> failed.
+// AreaDivider (DivideArea{area}): splits the area into one vertical strip of equal area per
+//   capable patroller of the team (every capability of patroller_requires > 0), or `areas`
+//   strips when set, and raises patrol{area_id: A, B, ..., area} for each, then achieved.
+//
+// Object ids are "<object_prefix>-<n>", n from 1: a bridge passes a prefix unique to this run of
+// this robot (its agent id and outbox sequence at start, say) so ids never repeat.
+// Determinism: the same inputs give the same actions. Thread-safety: none (one owner).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cadre/bridge/geometry.hpp"
+#include "cadre/bridge/path_follower.hpp"
+#include "cadre/bridge/robot_config.hpp"
+#include "cadre/bridge/role_behaviour.hpp"
+
+namespace cadre::bridge {
+
+// Where the camera sees a detection, in the world frame.
+[[nodiscard]] Eigen::Vector2d detection_position(const Eigen::Vector3d& pose, const Eigen::Vector3d& camera_mount,
+                                                 const Detection& d);
+
+class Patroller final : public RoleBehaviour {
+ public:
+  Patroller(PatrollerParams params, std::string object_prefix);
+  [[nodiscard]] Result<void> start(const reorg::Params& goal_params, TimePoint now) override;
+  [[nodiscard]] Actions step(TimePoint now, const Perception& perception) override;
+  void stop(TimePoint now) override;
+
+  [[nodiscard]] const Path& path() const { return follower_.path(); }
+  [[nodiscard]] const std::vector<KnownObject>& reported() const { return reported_; }
+  [[nodiscard]] int passes() const { return passes_; }
+
+ private:
+  PatrollerParams params_;
+  std::string object_prefix_;
+  std::string area_id_;
+  Polygon area_;
+  PathFollower follower_;
+  std::vector<KnownObject> reported_;
+  int next_object_ = 1;
+  int passes_ = 0;
+};
+
+class MachineIdentifier final : public RoleBehaviour {
+ public:
+  enum class Phase { kApproach, kSampling, kDone };
+  explicit MachineIdentifier(IdentifierParams params);
+  [[nodiscard]] Result<void> start(const reorg::Params& goal_params, TimePoint now) override;
+  [[nodiscard]] Actions step(TimePoint now, const Perception& perception) override;
+  void stop(TimePoint now) override;
+  [[nodiscard]] Phase phase() const { return phase_; }
+
+ private:
+  Actions decide(const std::string& why);
+
+  IdentifierParams params_;
+  std::string object_;
+  Eigen::Vector2d position_ = Eigen::Vector2d::Zero();
+  Phase phase_ = Phase::kApproach;
+  std::optional<PathFollower> follower_;
+  double base_time_s_ = 0.0;
+  std::optional<TimePoint> last_step_;
+  TimePoint sampling_since_{};
+  std::optional<TimePoint> last_sample_stamp_;
+  int good_ = 0;
+  int faults_ = 0;
+  double sum_ppb_ = 0.0;
+  double sum_confidence_ = 0.0;
+};
+
+class Defuser final : public RoleBehaviour {
+ public:
+  enum class Phase { kApproach, kOpening, kClosing, kCarry, kReleasing, kBackoff, kDone };
+  Defuser(DefuserParams params, SafeZone safe_zone);
+  [[nodiscard]] Result<void> start(const reorg::Params& goal_params, TimePoint now) override;
+  [[nodiscard]] Actions step(TimePoint now, const Perception& perception) override;
+  void stop(TimePoint now) override;
+  [[nodiscard]] Phase phase() const { return phase_; }
+
+ private:
+  void enter(Phase p, TimePoint now);
+  Actions fail(std::string why);
+
+  DefuserParams params_;
+  SafeZone safe_zone_;
+  std::string object_;
+  Eigen::Vector2d position_ = Eigen::Vector2d::Zero();
+  Phase phase_ = Phase::kApproach;
+  std::optional<PathFollower> follower_;
+  double base_time_s_ = 0.0;
+  std::optional<TimePoint> last_step_;
+  TimePoint phase_since_{};
+  bool command_sent_ = false;
+  int attempts_ = 0;
+  Eigen::Vector2d backoff_from_ = Eigen::Vector2d::Zero();
+};
+
+class AreaDivider final : public RoleBehaviour {
+ public:
+  explicit AreaDivider(AreaDividerParams params);
+  [[nodiscard]] Result<void> start(const reorg::Params& goal_params, TimePoint now) override;
+  [[nodiscard]] Actions step(TimePoint now, const Perception& perception) override;
+  void stop(TimePoint now) override;
+
+  // "A".."Z", then "AA", "AB", ... (spreadsheet columns), for area index 0, 1, ...
+  [[nodiscard]] static std::string area_name(std::size_t index);
+
+ private:
+  AreaDividerParams params_;
+  Polygon area_;
+  TimePoint since_{};
+  bool done_ = false;
+};
+
+// The behaviour for `role` as this robot is configured, or nullptr when the robot has no
+// behaviour for it (not configured, or a role the console plays).
+[[nodiscard]] std::unique_ptr<RoleBehaviour> make_behaviour(const reorg::RoleId& role, const RobotConfig& config,
+                                                            const std::string& object_prefix);
+
+}  // namespace cadre::bridge

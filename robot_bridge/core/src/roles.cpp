@@ -1,0 +1,437 @@
+#include "cadre/bridge/roles.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+namespace cadre::bridge {
+
+namespace {
+
+Result<const reorg::Value*> find_param(const reorg::Params& p, std::string_view name) {
+  auto it = p.find(name);
+  if (it == p.end()) return fail(ErrorCode::kInvalidInput, "missing goal parameter '{}'", name);
+  return &it->second;
+}
+
+Result<std::string> string_param(const reorg::Params& p, std::string_view name) {
+  auto v = find_param(p, name);
+  if (!v) return std::unexpected(v.error());
+  if (const auto* s = std::get_if<std::string>(*v)) return *s;
+  return fail(ErrorCode::kInvalidInput, "goal parameter '{}' is not a string", name);
+}
+
+Result<Eigen::Vector2d> point_param(const reorg::Params& p, std::string_view name) {
+  auto v = find_param(p, name);
+  if (!v) return std::unexpected(v.error());
+  if (const auto* q = std::get_if<reorg::Point>(*v)) {
+    if (!std::isfinite(q->x) || !std::isfinite(q->y)) {
+      return fail(ErrorCode::kInvalidInput, "goal parameter '{}' is not finite", name);
+    }
+    return from_model(*q);
+  }
+  return fail(ErrorCode::kInvalidInput, "goal parameter '{}' is not a point", name);
+}
+
+Result<Polygon> polygon_param(const reorg::Params& p, std::string_view name) {
+  auto v = find_param(p, name);
+  if (!v) return std::unexpected(v.error());
+  const auto* q = std::get_if<reorg::Polygon>(*v);
+  if (q == nullptr) return fail(ErrorCode::kInvalidInput, "goal parameter '{}' is not a polygon", name);
+  Polygon poly = from_model(*q);
+  if (poly.size() > 1 && (poly.front() - poly.back()).norm() < 1e-12) poly.pop_back();  // closed ring
+  if (!is_simple(poly)) {
+    return fail(ErrorCode::kInvalidInput,
+                "goal parameter '{}' is not a simple polygon (at least 3 points, an area, no crossing edges)", name);
+  }
+  return poly;
+}
+
+RaisedEvent object_event(std::string_view cls, const std::string& object, const Eigen::Vector2d& at) {
+  return RaisedEvent{reorg::EventClassId{std::string{cls}},
+                     reorg::Params{{"object", reorg::Value{object}}, {"position", reorg::Value{to_model(at)}}}};
+}
+
+// Base time: only time in which this role drove the base counts against its timeouts.
+void count_base_time(std::optional<TimePoint>& last, TimePoint now, bool owns_base, double& total) {
+  if (last && owns_base) total += std::max(0.0, seconds_between(*last, now));
+  last = now;
+}
+
+}  // namespace
+
+Eigen::Vector2d detection_position(const Eigen::Vector3d& pose, const Eigen::Vector3d& camera_mount,
+                                   const Detection& d) {
+  const double c = std::cos(pose.z());
+  const double s = std::sin(pose.z());
+  const Eigen::Vector2d camera = pose.head<2>() + Eigen::Vector2d{c * camera_mount.x() - s * camera_mount.y(),
+                                                                  s * camera_mount.x() + c * camera_mount.y()};
+  const double phi = pose.z() + camera_mount.z() + d.bearing_rad;
+  return camera + d.range_m * Eigen::Vector2d{std::cos(phi), std::sin(phi)};
+}
+
+// --- Patroller -------------------------------------------------------------------------------
+
+Patroller::Patroller(PatrollerParams params, std::string object_prefix)
+    : params_(params), object_prefix_(std::move(object_prefix)) {}
+
+Result<void> Patroller::start(const reorg::Params& goal_params, TimePoint /*now*/) {
+  auto id = string_param(goal_params, "area_id");
+  if (!id) return std::unexpected(id.error());
+  auto area = polygon_param(goal_params, "area");
+  if (!area) return std::unexpected(area.error());
+  area_id_ = *id;
+  area_ = std::move(*area);
+  follower_ = PathFollower{coverage_path(area_, params_.sweep_width), params_.follower};
+  passes_ = 0;
+  return {};
+}
+
+Actions Patroller::step(TimePoint /*now*/, const Perception& perception) {
+  Actions a;
+  for (const auto& d : perception.detections) {
+    if (d.confidence < params_.min_confidence || d.range_m > params_.max_range || d.range_m < 0.0) continue;
+    const Eigen::Vector2d at = detection_position(perception.pose, perception.camera_mount, d);
+    if (params_.only_in_area && !contains(area_, at)) continue;
+    auto near = [&](const KnownObject& k) { return (k.position - at).norm() <= params_.dedupe_radius; };
+    if (std::any_of(reported_.begin(), reported_.end(), near)) continue;
+    if (std::any_of(perception.known_objects.begin(), perception.known_objects.end(), near)) continue;
+    KnownObject obj{fmt::format("{}-{}", object_prefix_, next_object_++), at};
+    a.events.push_back(object_event("identify", obj.id, at));
+    a.notes.push_back({obj.id, at, "suspicious"});
+    reported_.push_back(std::move(obj));
+  }
+  a.velocity = follower_.step(perception.pose);
+  if (follower_.done()) {
+    ++passes_;
+    if (!params_.repeat) {
+      a.velocity = VelocityCommand{};
+      a.outcome = Outcome::kAchieved;
+      return a;
+    }
+    follower_.restart();
+    a.yield_base = true;
+  }
+  return a;
+}
+
+void Patroller::stop(TimePoint /*now*/) {}
+
+// --- MachineIdentifier ----------------------------------------------------------------------
+
+MachineIdentifier::MachineIdentifier(IdentifierParams params) : params_(params) {}
+
+Result<void> MachineIdentifier::start(const reorg::Params& goal_params, TimePoint /*now*/) {
+  auto object = string_param(goal_params, "object");
+  if (!object) return std::unexpected(object.error());
+  auto at = point_param(goal_params, "position");
+  if (!at) return std::unexpected(at.error());
+  object_ = *object;
+  position_ = *at;
+  phase_ = Phase::kApproach;
+  follower_.reset();
+  base_time_s_ = 0.0;
+  last_step_.reset();
+  last_sample_stamp_.reset();
+  good_ = faults_ = 0;
+  sum_ppb_ = sum_confidence_ = 0.0;
+  return {};
+}
+
+Actions MachineIdentifier::decide(const std::string& why) {
+  Actions a;
+  a.velocity = VelocityCommand{};
+  a.outcome = Outcome::kAchieved;
+  phase_ = Phase::kDone;
+  const double ppb = good_ > 0 ? sum_ppb_ / good_ : 0.0;
+  const double confidence = good_ > 0 ? sum_confidence_ / good_ : 0.0;
+  const bool confident = good_ > 0 && confidence >= params_.min_confidence;
+  if (confident && ppb >= params_.defuse_ppb) {
+    a.events.push_back(object_event("defuse", object_, position_));
+    a.notes.push_back({object_, position_, "ied"});
+    a.reason = fmt::format("IED: {:.0f} ppb, confidence {:.2f}", ppb, confidence);
+  } else if (confident && ppb <= params_.inert_ppb) {
+    a.notes.push_back({object_, position_, "inert"});
+    a.reason = fmt::format("inert: {:.0f} ppb, confidence {:.2f}", ppb, confidence);
+  } else {
+    a.events.push_back(object_event("uncertain", object_, position_));
+    a.notes.push_back({object_, position_, "uncertain"});
+    a.reason = why.empty() ? fmt::format("uncertain: {:.0f} ppb, confidence {:.2f}, {} readings, {} faults", ppb,
+                                         confidence, good_, faults_)
+                           : why;
+  }
+  return a;
+}
+
+Actions MachineIdentifier::step(TimePoint now, const Perception& perception) {
+  count_base_time(last_step_, now, perception.owns_base, base_time_s_);
+  Actions a;
+  if (phase_ == Phase::kApproach) {
+    const Eigen::Vector2d pos = perception.pose.head<2>();
+    if (!follower_) {
+      follower_ = PathFollower{Path{pos, standoff_point(pos, position_, params_.standoff)}, params_.follower};
+    }
+    a.velocity = follower_->step(perception.pose);
+    const bool close = (pos - position_).norm() <= params_.standoff + params_.follower.goal_tolerance;
+    if (follower_->done() || close) {
+      phase_ = Phase::kSampling;
+      sampling_since_ = now;
+      a.velocity = VelocityCommand{};
+      a.request_trace = true;
+      return a;
+    }
+    if (base_time_s_ > params_.approach_timeout_s) {
+      a.velocity = VelocityCommand{};
+      a.outcome = Outcome::kFailed;
+      a.reason = fmt::format("did not reach object {} within {:.0f} s", object_, params_.approach_timeout_s);
+      phase_ = Phase::kDone;
+    }
+    return a;
+  }
+  if (phase_ == Phase::kSampling) {
+    a.velocity = VelocityCommand{};  // hold still where the sample is taken
+    const auto& t = perception.trace;
+    const bool fresh = t && t->stamp >= sampling_since_ && (!last_sample_stamp_ || t->stamp > *last_sample_stamp_);
+    if (fresh) {
+      last_sample_stamp_ = t->stamp;
+      sampling_since_ = std::max(sampling_since_, now);
+      if (t->fault) {
+        ++faults_;
+      } else {
+        ++good_;
+        sum_ppb_ += t->concentration_ppb;
+        sum_confidence_ += t->confidence;
+      }
+      if (good_ >= params_.samples) return decide("");
+      if (faults_ >= params_.samples) return decide(fmt::format("the trace detector reported {} faults", faults_));
+      a.request_trace = true;
+      return a;
+    }
+    if (seconds_between(sampling_since_, now) > params_.sample_timeout_s) {
+      return decide(good_ == 0 ? std::string{"no trace reading"} : std::string{});
+    }
+    return a;
+  }
+  return a;
+}
+
+void MachineIdentifier::stop(TimePoint /*now*/) { phase_ = Phase::kDone; }
+
+// --- Defuser --------------------------------------------------------------------------------
+
+Defuser::Defuser(DefuserParams params, SafeZone safe_zone) : params_(params), safe_zone_(safe_zone) {}
+
+Result<void> Defuser::start(const reorg::Params& goal_params, TimePoint now) {
+  auto object = string_param(goal_params, "object");
+  if (!object) return std::unexpected(object.error());
+  auto at = point_param(goal_params, "position");
+  if (!at) return std::unexpected(at.error());
+  object_ = *object;
+  position_ = *at;
+  follower_.reset();
+  base_time_s_ = 0.0;
+  last_step_.reset();
+  attempts_ = 0;
+  enter(Phase::kApproach, now);
+  return {};
+}
+
+void Defuser::enter(Phase p, TimePoint now) {
+  phase_ = p;
+  phase_since_ = now;
+  command_sent_ = false;
+}
+
+Actions Defuser::fail(std::string why) {
+  Actions a;
+  a.velocity = VelocityCommand{};
+  a.gripper = GripperCommand::kStop;
+  a.outcome = Outcome::kFailed;
+  a.reason = std::move(why);
+  phase_ = Phase::kDone;
+  return a;
+}
+
+Actions Defuser::step(TimePoint now, const Perception& perception) {
+  count_base_time(last_step_, now, perception.owns_base, base_time_s_);
+  const Eigen::Vector2d pos = perception.pose.head<2>();
+  const double in_phase = seconds_between(phase_since_, now);
+  const GripperPhase g = perception.gripper;
+  if (g == GripperPhase::kFault && phase_ != Phase::kApproach && phase_ != Phase::kDone) {
+    return fail("gripper fault");
+  }
+  Actions a;
+  switch (phase_) {
+    case Phase::kApproach: {
+      if (!follower_) {
+        follower_ = PathFollower{Path{pos, standoff_point(pos, position_, params_.grip_distance)}, params_.follower};
+      }
+      a.velocity = follower_->step(perception.pose);
+      if (follower_->done()) {
+        a.velocity = VelocityCommand{};
+        enter(Phase::kOpening, now);
+      } else if (base_time_s_ > params_.approach_timeout_s) {
+        return fail(fmt::format("did not reach object {} within {:.0f} s", object_, params_.approach_timeout_s));
+      }
+      return a;
+    }
+    case Phase::kOpening:
+      a.velocity = VelocityCommand{};
+      if (!command_sent_) {
+        a.gripper = GripperCommand::kOpen;
+        command_sent_ = true;
+        return a;
+      }
+      if (g == GripperPhase::kOpen) {
+        enter(Phase::kClosing, now);
+      } else if (in_phase > params_.gripper_timeout_s) {
+        return fail("gripper did not open");
+      }
+      return a;
+    case Phase::kClosing:
+      a.velocity = VelocityCommand{};
+      if (!command_sent_) {
+        a.gripper = GripperCommand::kClose;
+        command_sent_ = true;
+        return a;
+      }
+      if (g == GripperPhase::kHolding) {
+        follower_ = PathFollower{Path{pos, safe_zone_.center}, params_.follower};
+        enter(Phase::kCarry, now);
+        base_time_s_ = 0.0;
+        a.notes.push_back({object_, position_, "gripped"});
+      } else if (g == GripperPhase::kClosed || in_phase > params_.gripper_timeout_s) {
+        if (++attempts_ >= params_.grip_attempts) {
+          return fail(fmt::format("could not grip object {} ({} attempts)", object_, attempts_));
+        }
+        enter(Phase::kOpening, now);
+      }
+      return a;
+    case Phase::kCarry: {
+      if (g != GripperPhase::kHolding && g != GripperPhase::kClosing) {
+        return fail(fmt::format("object {} dropped while carrying", object_));
+      }
+      a.velocity = follower_->step(perception.pose);
+      if (follower_->done()) {
+        a.velocity = VelocityCommand{};
+        enter(Phase::kReleasing, now);
+      } else if (base_time_s_ > params_.approach_timeout_s) {
+        return fail(fmt::format("did not reach the safe zone within {:.0f} s", params_.approach_timeout_s));
+      }
+      return a;
+    }
+    case Phase::kReleasing:
+      a.velocity = VelocityCommand{};
+      if (!command_sent_) {
+        a.gripper = GripperCommand::kOpen;
+        command_sent_ = true;
+        return a;
+      }
+      if (g == GripperPhase::kOpen) {
+        backoff_from_ = pos;
+        enter(Phase::kBackoff, now);
+        a.notes.push_back({object_, pos, "disposed"});
+      } else if (in_phase > params_.gripper_timeout_s) {
+        return fail("gripper did not release");
+      }
+      return a;
+    case Phase::kBackoff: {
+      if ((pos - backoff_from_).norm() >= params_.backoff_distance) {
+        a.velocity = VelocityCommand{};
+        a.outcome = Outcome::kAchieved;
+        a.reason = fmt::format("object {} carried to the safe zone", object_);
+        phase_ = Phase::kDone;
+        return a;
+      }
+      const double limit = std::max(1.0, 3.0 * params_.backoff_distance / std::max(params_.backoff_speed, 1e-3));
+      if (in_phase > limit) return fail("could not back off from the object");
+      a.velocity = VelocityCommand{-params_.backoff_speed, 0.0};
+      return a;
+    }
+    case Phase::kDone:
+      return a;
+  }
+  return a;
+}
+
+void Defuser::stop(TimePoint /*now*/) { phase_ = Phase::kDone; }
+
+// --- AreaDivider -----------------------------------------------------------------------------
+
+AreaDivider::AreaDivider(AreaDividerParams params) : params_(std::move(params)) {}
+
+std::string AreaDivider::area_name(std::size_t index) {
+  std::string s;
+  std::size_t n = index + 1;
+  while (n > 0) {
+    const std::size_t r = (n - 1) % 26;
+    s.insert(s.begin(), static_cast<char>('A' + r));
+    n = (n - 1) / 26;
+  }
+  return s;
+}
+
+Result<void> AreaDivider::start(const reorg::Params& goal_params, TimePoint now) {
+  auto area = polygon_param(goal_params, "area");
+  if (!area) return std::unexpected(area.error());
+  area_ = std::move(*area);
+  since_ = now;
+  done_ = false;
+  return {};
+}
+
+Actions AreaDivider::step(TimePoint now, const Perception& perception) {
+  Actions a;
+  if (done_) return a;
+  std::size_t count = 0;
+  if (params_.areas > 0) {
+    count = static_cast<std::size_t>(params_.areas);
+  } else {
+    for (const auto& m : perception.team) {
+      const bool capable = std::all_of(params_.patroller_requires.begin(), params_.patroller_requires.end(),
+                                       [&](const std::string& c) {
+                                         auto it = m.possesses.find(reorg::CapabilityId{c});
+                                         return it != m.possesses.end() && it->second > 0.0;
+                                       });
+      if (capable) ++count;
+    }
+    if (count == 0) {
+      if (seconds_between(since_, now) < params_.team_wait_s) return a;
+      count = 1;
+    }
+  }
+  const auto strips = divide_vertical(area_, count);
+  for (std::size_t i = 0; i < strips.size(); ++i) {
+    Polygon strip;
+    for (const auto& q : strips[i]) {
+      if (strip.empty() || (strip.back() - q).norm() > 1e-9) strip.push_back(q);
+    }
+    if (strip.size() > 1 && (strip.front() - strip.back()).norm() <= 1e-9) strip.pop_back();
+    a.events.push_back(RaisedEvent{reorg::EventClassId{"patrol"},
+                                   reorg::Params{{"area_id", reorg::Value{area_name(i)}},
+                                                 {"area", reorg::Value{to_model(strip)}}}});
+  }
+  a.outcome = Outcome::kAchieved;
+  a.reason = fmt::format("{} areas", strips.size());
+  done_ = true;
+  return a;
+}
+
+void AreaDivider::stop(TimePoint /*now*/) { done_ = true; }
+
+// --- factory --------------------------------------------------------------------------------
+
+std::unique_ptr<RoleBehaviour> make_behaviour(const reorg::RoleId& role, const RobotConfig& config,
+                                              const std::string& object_prefix) {
+  const std::string& r = role.value();
+  if (r == kPatroller && config.patroller) return std::make_unique<Patroller>(*config.patroller, object_prefix);
+  if (r == kMachineIdentifier && config.identifier) return std::make_unique<MachineIdentifier>(*config.identifier);
+  if (r == kDefuser && config.defuser && config.safe_zone) {
+    return std::make_unique<Defuser>(*config.defuser, *config.safe_zone);
+  }
+  if (r == kAreaDivider && config.area_divider) return std::make_unique<AreaDivider>(*config.area_divider);
+  return nullptr;
+}
+
+}  // namespace cadre::bridge
