@@ -19,6 +19,8 @@ P3atEmulator::P3atEmulator(EmulatorConfig config, TimePoint now)
       next_sip_(now),
       last_command_(now),
       sonar_ranges_(static_cast<std::size_t>(params_.sonar_count), 5000) {
+  pose_ = config_.start_pose;
+  odo_origin_ = config_.start_pose;
   if (config_.start_open) {
     open_ = true;
     sync_stage_ = 3;

@@ -44,6 +44,9 @@ struct EmulatorConfig {
   double battery_v = 13.0;
   bool start_open = false;        // as if a previous client left it open
   int sonars_per_sip = 4;         // the ring is split across SIPs (as AMRISim does)
+  // The true pose at power-on (mm, mm, rad; cadre-sim's world frame). Odometry starts at 0 there,
+  // as on a real base: the SIP reports the pose relative to this until the client sends SETO.
+  Eigen::Vector3d start_pose = Eigen::Vector3d::Zero();
 };
 
 class P3atEmulator {
@@ -59,6 +62,9 @@ class P3atEmulator {
   void set_link_cut(bool cut);     // stop reading and answering; bytes stay in the kernel buffer
   void set_estop(bool pressed);    // pressed: motors off, stops; released: motors stay off until ENABLE
   void set_sonar_range(int number, std::uint16_t range_mm);
+  // The world moves the true pose (mm, mm, rad), e.g. back out of an obstacle it ran into;
+  // odometry is not told (the wheels turned), as when a real base pushes against a wall.
+  void set_pose(const Eigen::Vector3d& pose) { pose_ = pose; }
 
   // Observation.
   [[nodiscard]] bool is_open() const { return open_; }
