@@ -1,0 +1,79 @@
+// cadre-console: the operator's terminal (operator_console/README.md). Parses flags, then runs
+// interactively (readline, live view) or the commands of --exec / --script.
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "cadre/console/command.hpp"
+#include "session.hpp"
+
+int main(int argc, char** argv) {
+  using namespace cadre::console::app;
+  Options o;
+  std::string id = "laptop";
+  std::string exec;
+  std::string script;
+  bool agent = false;
+  bool no_agent = false;
+  bool no_divide = false;
+  CLI::App app{"cadre-console: the operator's terminal. Tasks the team (monitor), answers identification\n"
+               "requests (identify), manipulates the organization (possesses, decommission, readmit, pin,\n"
+               "forbid, ...) and shows agents, goals, assignments, objects, events and a map.\n"
+               "Interactive without --exec/--script ('help' lists the commands).\n\n"
+               "Exit codes: 0 every command done; 1 a command was rejected by the service (reason printed);\n"
+               "2 bad flags or a bad command (syntax, unknown object/agent/goal, no pending request): nothing\n"
+               "sent; 3 no primary reachable, or no ack / wait condition within --wait-ms; 4 DDS failure."};
+  app.add_option("--id", id, "the console's agent id (its commands go out as console/<id>/<session>)")
+      ->capture_default_str();
+  app.add_option("--domain", o.node.domain_id, "DDS domain id (the Cyclone config comes from CYCLONEDDS_URI)")
+      ->capture_default_str()->check(CLI::Range(0u, 232u));
+  app.add_option("--exec", exec, "run these commands (separated by ';') and exit");
+  app.add_option("--script", script, "run the commands of FILE (one per line, # comments) and exit")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--json", o.json, "with --exec/--script: JSON Lines (one document per view or result)");
+  app.add_option("--wait-ms", o.wait_ms, "bound on waiting for a primary, an ack or a 'wait' condition")
+      ->capture_default_str()->check(CLI::Range(std::int64_t{1}, std::int64_t{3600000}));
+  app.add_flag("--agent", agent, "announce the console's agent (Laptop) also with --exec/--script");
+  app.add_flag("--no-agent", no_agent, "announce no agent (an observer console), also interactively");
+  app.add_flag("--no-divide", no_divide,
+               "the console's agent does not divide areas (announces AreaDivisionAlgorithm=0; another agent must)");
+  app.add_option("--subareas", o.node.divide_parts, "strips per divided area (0: one per live patrolling agent)")
+      ->capture_default_str()->check(CLI::Range(std::size_t{0}, std::size_t{26}));
+  app.add_option("--lease-ms", o.node.lease_ms, "liveliness lease of the console's agent")
+      ->capture_default_str()->check(CLI::Range(std::int64_t{10}, std::int64_t{3600000}));
+  app.add_option("--resend-ms", o.node.resend_ms, "resend an unacknowledged command after this long")
+      ->capture_default_str()->check(CLI::Range(std::int64_t{10}, std::int64_t{3600000}));
+  app.add_option("--map-width", o.map_width, "map width in characters (0: the terminal's)")
+      ->check(CLI::Range(0, 400));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    fmt::print(stderr, "cadre-console: {} (see --help)\n", e.what());
+    return kExitBadInput;
+  }
+  if (!exec.empty() && !script.empty()) {
+    fmt::print(stderr, "cadre-console: --exec and --script exclude each other (see --help)\n");
+    return kExitBadInput;
+  }
+  const bool batch = !exec.empty() || !script.empty();
+  o.node.agent_id = (no_agent || (batch && !agent)) ? "" : id;
+  o.node.divide = !no_divide;
+  const auto session = std::chrono::steady_clock::now().time_since_epoch().count();
+  o.node.console_id = fmt::format("console/{}/{:x}-{:x}", id, ::getpid(), session & 0xffffffffff);
+  if (!batch) return run_interactive(o);
+  std::vector<std::string> lines;
+  if (!exec.empty()) {
+    lines = cadre::console::split_commands(exec);
+  } else {
+    std::ifstream f{script};
+    std::string l;
+    while (std::getline(f, l)) lines.push_back(l);
+  }
+  return run_batch(o, lines);
+}

@@ -1,0 +1,80 @@
+// ConsoleNode: the operator console on Cyclone DDS. It feeds a console Model from cadre/agents,
+// goals, assignments, objects, replicas and acks, announces the console's own agent (optional),
+// and sends the operator's commands on cadre/commands, one at a time, each re-written every
+// resend interval until an Ack covers it (then unregistered), like the test agent's events.
+//
+//   Model model{"laptop", now_ms()};
+//   auto node = ConsoleNode::create(NodeConfig{.console_id = "console/laptop/1a2b", .agent_id = "laptop"}, model);
+//   std::uint64_t seq = (*node)->submit(*plan(model, cmd, "monitor rect 0 0 9 9"));
+//   while (!(*node)->outcome(seq)) { (void)(*node)->poll(now_ms()); sleep(20ms); }
+//
+// Why one command in flight: an Ack carries the watermark and only the *last* rejected seq;
+// with several commands in flight a rejection could be hidden by a later one. Commands
+// submitted meanwhile wait in order (shown by in_flight()); nothing is queued while no primary
+// is reachable unless the caller submits anyway (the app refuses instead, see its README).
+//
+// Epochs: goals, assignments and acks older than the highest epoch seen are ignored (Model).
+// Area division: when the console's agent is assigned a DivideArea goal (it announces
+// AreaDivisionAlgorithm only when NodeConfig::divide), it splits the goal's area into strips
+// (divide_parts, or one per live agent that can patrol), raises one `patrol` per strip and then
+// reports the DivideArea goal achieved, all as commands (kRaise, kAchieved).
+// Thread-safety: one thread.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cadre/common/error.hpp"
+#include "cadre/console/model.hpp"
+
+namespace cadre::console::dds {
+
+struct NodeConfig {
+  std::string console_id;  // the sender of commands: unique per console process
+  std::string agent_id;    // the console's agent; "" announces none (an observer)
+  std::vector<std::string> agent_types{"Laptop"};
+  bool divide = true;            // announce AreaDivisionAlgorithm and divide assigned areas
+  std::size_t divide_parts = 0;  // 0: one strip per live agent able to patrol (at least 1)
+  std::int64_t lease_ms = 500;
+  std::int64_t resend_ms = 500;
+  std::uint32_t domain_id = 0;
+};
+
+struct Outcome {
+  std::uint64_t seq = 0;
+  std::string note;
+  bool rejected = false;
+  std::string reason;
+};
+
+class ConsoleNode {
+ public:
+  [[nodiscard]] static Result<std::unique_ptr<ConsoleNode>> create(const NodeConfig& config, Model& model);
+  ~ConsoleNode();
+  ConsoleNode(const ConsoleNode&) = delete;
+  ConsoleNode& operator=(const ConsoleNode&) = delete;
+
+  // Takes every sample into the model (then Model::settle), asserts liveliness, writes the
+  // agent state every lease/2, sends the next queued command, resends the one in flight.
+  [[nodiscard]] Result<void> poll(std::int64_t now_ms);
+  // Queues a command; its sequence number.
+  std::uint64_t submit(Outgoing out);
+  // Once acknowledged: applied or rejected. Kept until taken by take_outcomes().
+  [[nodiscard]] std::optional<Outcome> outcome(std::uint64_t seq) const;
+  [[nodiscard]] std::vector<Outcome> take_outcomes();
+  // "#seq note (sent|queued)" for every command not yet acknowledged.
+  [[nodiscard]] std::vector<std::string> in_flight() const;
+  [[nodiscard]] const std::string& console_id() const;
+
+  struct Impl;
+
+ private:
+  explicit ConsoleNode(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cadre::console::dds
