@@ -259,6 +259,28 @@ TEST(ReorgService, AnAckWaitsUntilEveryLiveBackupHasTheEntry) {
   EXPECT_EQ(released->acks[0].watermark, 1u);
 }
 
+TEST(ReorgService, ABackupWaitingForASnapshotHoldsAcksBackToo) {
+  Pair p;
+  ReplicaView waiting = p.b.svc.status();
+  waiting.needs_snapshot = true;
+  waiting.last_index = 100;  // a diverged log's index says nothing
+  ServiceStep ev = go_event(1100, p.agents, 1);
+  ev.peers = {waiting};
+  auto held = p.a.svc.step(ev);
+  ASSERT_TRUE(held);
+  EXPECT_TRUE(held->acks.empty()) << "acknowledged while the only backup had no usable log";
+  EXPECT_TRUE(held->send_snapshot);
+  ServiceStep installed = with_agents(1200, p.agents);
+  ReplicaView in_step = waiting;
+  in_step.needs_snapshot = false;
+  in_step.last_index = p.a.svc.log().last_index();
+  installed.peers = {in_step};
+  auto released = p.a.svc.step(installed);
+  ASSERT_TRUE(released);
+  ASSERT_EQ(released->acks.size(), 1u);
+  EXPECT_EQ(released->acks[0].watermark, 1u);
+}
+
 TEST(ReorgService, ABackupThatStaysBehindStopsHoldingAcksBackAfterTheSyncTimeout) {
   Pair p;
   ReplicaView stuck = p.b.svc.status();

@@ -85,11 +85,11 @@ std::vector<GoalToAssign> ControlComponent::active_goals() const {
 }
 
 std::vector<GoalId> ControlComponent::unassignable() const {
+  std::set<GoalId> assigned;
+  for (const auto& a : assignments_) assigned.insert(a.goal);
   std::vector<GoalId> out;
   for (GoalId id : tree_->active_leaves()) {
-    const bool assigned = std::any_of(assignments_.begin(), assignments_.end(),
-                                      [&](const Assignment& a) { return a.goal == id; });
-    if (!assigned) out.push_back(id);
+    if (!assigned.contains(id)) out.push_back(id);
   }
   return out;
 }

@@ -201,8 +201,7 @@ void ReorgService::release_acks(const ServiceStep& in, ServiceOutput& out) {
     } else if (!behind_since_.contains(p.id)) {
       behind_since_[p.id] = in.now_ms;
     }
-    const bool late = p.needs_snapshot || (behind_since_.contains(p.id) &&
-                                           in.now_ms - behind_since_.at(p.id) >= config_.sync_timeout_ms);
+    const bool late = behind_since_.contains(p.id) && in.now_ms - behind_since_.at(p.id) >= config_.sync_timeout_ms;
     if (late) {
       if (excluded_.insert(p.id).second) {
         out.log.push_back(fmt::format("backup {} is not in step (log index {}, needs snapshot: {}); acks no longer "

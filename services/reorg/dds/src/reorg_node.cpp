@@ -83,6 +83,8 @@ struct ReorgNode::Impl {
   std::map<AgentId, Agent> announced;                // latest valid state per agent
   std::map<std::string, ReplicaView> peers;          // other replicas, last status
   std::map<std::uint64_t, LogEntry> pending_entries; // from the primary, by index
+  std::deque<Envelope> inbox;                        // events and commands not yet stepped
+  static constexpr std::size_t kMaxInputsPerStep = 32;
   std::optional<wire::SnapshotMessage> pending_snapshot;  // the newest from a primary
   std::deque<std::uint64_t> written_log;             // log instances this primary still maintains
   std::int64_t last_snapshot_sent_ms = -1000000;
@@ -391,7 +393,7 @@ Result<void> ReorgNode::Impl::forget_log() {
 
 Result<void> ReorgNode::Impl::send_snapshot() {
   const std::int64_t t = now();
-  if (t - last_snapshot_sent_ms < config.lease_ms) return {};  // at most one per lease
+  if (t - last_snapshot_sent_ms < std::max<std::int64_t>(1, config.lease_ms / 5)) return {};  // one per lease/5
   wire::SnapshotMessage m{wire::ReplicaId{config.replica_id}, service->epoch(), service->log().snapshot()};
   auto w = wire::to_wire(m);
   if (auto ok = snapshots_writer->write(*w); !ok) return ok;
@@ -523,7 +525,7 @@ Result<void> ReorgNode::iterate() {
 
   n.take_agents();
   ServiceStep in;
-  in.envelopes = n.take_inputs();
+  for (auto& e : n.take_inputs()) n.inbox.push_back(std::move(e));
   n.take_replicas();
   n.take_log();
   n.take_snapshots();
@@ -538,19 +540,17 @@ Result<void> ReorgNode::iterate() {
     view.alive = n.replicas_liveness->is_alive(id);
     in.peers.push_back(view);
   }
-  // A backup replays the primary's entries in index order, without gaps.
+  // A backup replays the primary's entries in index order, without gaps. They stay pending until
+  // the service has them: one waiting for a snapshot replays the ones after it afterwards.
   std::uint64_t next = n.service->log().last_index() + 1;
-  for (auto it = n.pending_entries.begin(); it != n.pending_entries.end();) {
-    if (it->first < next) {
-      it = n.pending_entries.erase(it);
-    } else if (it->first == next) {
-      in.entries.push_back(it->second);
-      ++next;
-      it = n.pending_entries.erase(it);
-    } else {
-      break;
-    }
+  for (auto it = n.pending_entries.lower_bound(next); it != n.pending_entries.end() && it->first == next; ++it) {
+    in.entries.push_back(it->second);
+    ++next;
   }
+  // At most kMaxInputsPerStep inputs per step, so that one step stays short (liveliness is
+  // asserted between steps); the rest wait in the inbox, in arrival order.
+  const std::size_t batch = std::min(n.inbox.size(), Impl::kMaxInputsPerStep);
+  in.envelopes.assign(n.inbox.begin(), n.inbox.begin() + static_cast<std::ptrdiff_t>(batch));
 
   if (n.pending_snapshot && !n.service->primary()) {
     in.snapshot = n.pending_snapshot->snapshot;
@@ -560,6 +560,12 @@ Result<void> ReorgNode::iterate() {
 
   auto out = n.service->step(in);
   if (!out) return fail(out.error().code, "step: {}", out.error().message);
+  n.pending_entries.erase(n.pending_entries.begin(), n.pending_entries.upper_bound(n.service->log().last_index()));
+  if (out->primary) {
+    n.inbox.erase(n.inbox.begin(), n.inbox.begin() + static_cast<std::ptrdiff_t>(batch));
+  } else {
+    n.inbox.clear();  // a backup orders nothing; the senders resend to the primary
+  }
   for (const std::string& line : out->log) n.log(line);
   for (const Notice& notice : out->notices) {
     n.log(fmt::format("notice {} ({}): {}", notice.on, notice.action, notice.text));

@@ -17,8 +17,8 @@
 // Nothing is acknowledged before the journal has it (invariant 1 and 5), nor before every live
 // backup in step reports (ReplicaView::last_index) that it has journaled it too: the backup that
 // takes over has the longest log (decide()), so no acknowledged input is lost with the primary.
-// A backup that falls behind for sync_timeout_ms is left out of that rule (and logged) until it
-// catches up; one that needs a snapshot is left out until it has installed one.
+// A backup that falls behind for sync_timeout_ms (waiting for a snapshot counts as behind) is
+// left out of that rule (and logged) until it catches up.
 // A backup replays entries only from the primary whose snapshot it installed: whenever it
 // follows a primary of another epoch (after a take-over, a restart, or a healed partition in
 // which it led or followed another primary) it first asks for that primary's snapshot

@@ -26,7 +26,8 @@
 // every live backup has it, or once 4096 newer ones exist) and a backup feeds the entries it
 // takes to the service in index order. A backup that lags beyond the primary's tail, or that
 // stepped down after a partition (ReplicaStatus.needs_snapshot), gets the primary's snapshot on
-// cadre/snapshots (at most one per lease) and installs it.
+// cadre/snapshots (at most one per lease/5) and installs it. At most 32 inputs are stepped per
+// iteration (the rest wait, in order), so one iteration stays well inside the lease.
 // Thread-safety: one thread calls configure/run/shutdown; `stop` may be set from anywhere.
 #pragma once
 
