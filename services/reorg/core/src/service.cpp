@@ -210,7 +210,7 @@ void ReorgService::release_acks(const ServiceStep& in, ServiceOutput& out) {
       }
       continue;
     }
-    confirmed = std::min(confirmed, p.last_index);
+    confirmed = std::min(confirmed, p.needs_snapshot ? std::uint64_t{0} : p.last_index);  // a diverged log counts as none
   }
   std::map<std::string, Ack> merged;
   while (!held_acks_.empty() && held_acks_.front().index <= confirmed) {
