@@ -89,7 +89,7 @@ struct SimServer::Impl {
   std::vector<Slot> slots;
   std::vector<std::uint8_t> jpeg;
   std::chrono::nanoseconds frame_period{200'000'000};
-  bool started = false;
+  std::vector<RobotEndpoints> endpoints;
 
   ~Impl() {
     for (auto& s : slots) {
@@ -284,15 +284,11 @@ Result<std::unique_ptr<SimServer>> SimServer::create(World& world, ServerConfig 
       s.camera_listener = std::move(*fd);
     }
   }
+  for (const auto& s : impl->slots) impl->endpoints.push_back(s.endpoints);
   return std::unique_ptr<SimServer>(new SimServer(std::move(impl)));
 }
 
-const std::vector<RobotEndpoints>& SimServer::endpoints() const {
-  static thread_local std::vector<RobotEndpoints> out;
-  out.clear();
-  for (const auto& s : impl_->slots) out.push_back(s.endpoints);
-  return out;
-}
+const std::vector<RobotEndpoints>& SimServer::endpoints() const { return impl_->endpoints; }
 
 std::string SimServer::ready_json() const {
   nlohmann::json j;
