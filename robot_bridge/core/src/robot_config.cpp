@@ -185,7 +185,7 @@ void read_devices(Reader& r, const Val& v, Devices& devices) {
       if (can.trace_detector && can.gripper && *can.trace_detector == *can.gripper) {
         r.error(cm->key("gripper")->mark, "the gripper has the trace detector's node id", "distinct node ids");
       }
-      if (!can.trace_detector && !can.gripper) {
+      if (!cm->has("trace_detector") && !cm->has("gripper")) {
         r.error(c->mark, "'devices.can' has no payload node", "'trace_detector' and/or 'gripper' node ids");
       }
       devices.can = std::move(can);

@@ -52,7 +52,7 @@ struct TraceSample {
   TimePoint stamp{};         // when it was received
 };
 
-enum class GripperPhase { kUnknown, kOpening, kOpen, kClosing, kClosed, kHolding, kFault };
+enum class GripperPhase { kUnknown, kIdle, kOpening, kOpen, kClosing, kClosed, kHolding, kFault };
 
 // Another agent as the agents topic shows it (for the area divider).
 struct TeamMember {

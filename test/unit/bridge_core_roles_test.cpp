@@ -1,0 +1,409 @@
+// robot_bridge/core role behaviours against simulated perception: Patroller, MachineIdentifier,
+// Defuser, AreaDivider. Simulated time only.
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "cadre/bridge/geometry.hpp"
+#include "cadre/bridge/roles.hpp"
+
+namespace cadre::bridge {
+namespace {
+
+using namespace std::chrono_literals;
+using reorg::Params;
+using reorg::Value;
+
+const TimePoint kT0{};
+
+void drive(Eigen::Vector3d& pose, const std::optional<VelocityCommand>& c, double dt) {
+  if (!c) return;
+  pose.x() += c->v * std::cos(pose.z()) * dt;
+  pose.y() += c->v * std::sin(pose.z()) * dt;
+  pose.z() = wrap_angle(pose.z() + c->w * dt);
+}
+
+Params patrol_params(const Polygon& area) {
+  return Params{{"area_id", Value{std::string{"A"}}}, {"area", Value{to_model(area)}}};
+}
+
+Params object_params(const std::string& id, Eigen::Vector2d at) {
+  return Params{{"object", Value{id}}, {"position", Value{to_model(at)}}};
+}
+
+// A camera that sees objects within 6 m and +-0.5 rad of its axis, exactly.
+std::vector<Detection> see(const Eigen::Vector3d& pose, const Eigen::Vector3d& mount,
+                           const std::vector<Eigen::Vector2d>& objects) {
+  std::vector<Detection> out;
+  const double c = std::cos(pose.z()), s = std::sin(pose.z());
+  const Eigen::Vector2d cam = pose.head<2>() + Eigen::Vector2d{c * mount.x() - s * mount.y(), s * mount.x() + c * mount.y()};
+  for (const auto& o : objects) {
+    const Eigen::Vector2d d = o - cam;
+    const double bearing = wrap_angle(std::atan2(d.y(), d.x()) - pose.z() - mount.z());
+    if (d.norm() < 6.0 && std::abs(bearing) < 0.5) out.push_back({bearing, d.norm(), 0.9});
+  }
+  return out;
+}
+
+TEST(DetectionPosition, CombinesPoseMountBearingAndRange) {
+  const auto at = detection_position({1.0, 2.0, std::numbers::pi / 2}, {0.2, 0.0, 0.0}, Detection{0.0, 3.0, 1.0});
+  EXPECT_NEAR(at.x(), 1.0, 1e-12);
+  EXPECT_NEAR(at.y(), 5.2, 1e-12);
+  const auto left = detection_position({0, 0, 0}, {0, 0, 0}, Detection{std::numbers::pi / 2, 2.0, 1.0});
+  EXPECT_NEAR(left.x(), 0.0, 1e-12);
+  EXPECT_NEAR(left.y(), 2.0, 1e-12);
+}
+
+struct PatrolRun {
+  std::vector<RaisedEvent> identify;
+  int yields = 0;
+};
+
+PatrolRun patrol(const Polygon& area, const std::vector<Eigen::Vector2d>& objects, std::vector<KnownObject> known,
+                 int max_steps = 6000) {
+  PatrollerParams params;
+  Patroller p{params, "patroller-1.1"};
+  EXPECT_TRUE(p.start(patrol_params(area), kT0).has_value());
+  Perception per;
+  per.camera_mount = {0.2, 0.0, 0.0};
+  per.known_objects = std::move(known);
+  PatrolRun run;
+  for (int i = 0; i < max_steps && run.yields == 0; ++i) {
+    per.detections = see(per.pose, per.camera_mount, objects);
+    Actions a = p.step(kT0 + i * 100ms, per);
+    for (auto& e : a.events) run.identify.push_back(e);
+    if (a.yield_base) ++run.yields;
+    drive(per.pose, a.velocity, 0.1);
+  }
+  return run;
+}
+
+const Polygon kArea{{0, 0}, {12, 0}, {12, 8}, {0, 8}};
+
+TEST(Patroller, RaisesIdentifyOncePerObjectWithItsWorldPosition) {
+  const Eigen::Vector2d obj1{6.0, 3.0}, obj2{10.5, 7.0};
+  const PatrolRun run = patrol(kArea, {obj1, obj2}, {});
+  EXPECT_EQ(run.yields, 1) << "one full coverage pass";
+  ASSERT_EQ(run.identify.size(), 2u);
+  std::vector<Eigen::Vector2d> seen;
+  for (const auto& e : run.identify) {
+    EXPECT_EQ(e.cls.value(), "identify");
+    ASSERT_TRUE(e.params.contains("object"));
+    const auto pos = std::get<reorg::Point>(e.params.at("position"));
+    seen.push_back(from_model(pos));
+  }
+  std::sort(seen.begin(), seen.end(), [](auto& a, auto& b) { return a.x() < b.x(); });
+  EXPECT_NEAR((seen[0] - obj1).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((seen[1] - obj2).norm(), 0.0, 1e-9);
+  EXPECT_NE(std::get<std::string>(run.identify[0].params.at("object")),
+            std::get<std::string>(run.identify[1].params.at("object")));
+  EXPECT_EQ(std::get<std::string>(run.identify[0].params.at("object")).rfind("patroller-1.1-", 0), 0u);
+}
+
+TEST(Patroller, AnObjectSomeoneReportedIsNotReportedAgain) {
+  const PatrolRun run = patrol(kArea, {{6.0, 3.0}}, {KnownObject{"other-1", {6.3, 3.1}}});
+  EXPECT_TRUE(run.identify.empty());
+}
+
+TEST(Patroller, ObjectsOutsideItsAreaAreLeftToTheirPatroller) {
+  const PatrolRun run = patrol(kArea, {{13.5, 4.0}}, {});
+  EXPECT_TRUE(run.identify.empty());
+}
+
+TEST(Patroller, StaysInItsAreaDuringAPass) {
+  PatrollerParams params;
+  Patroller p{params, "p"};
+  ASSERT_TRUE(p.start(patrol_params(kArea), kT0).has_value());
+  Perception per;
+  per.pose = {0.5, 0.5, 0.0};
+  double worst = 0.0;
+  for (int i = 0; i < 8000; ++i) {
+    Actions a = p.step(kT0 + i * 100ms, per);
+    if (a.yield_base) break;
+    drive(per.pose, a.velocity, 0.1);
+    if (!contains(kArea, per.pose.head<2>())) worst = std::max(worst, distance_to_boundary(kArea, per.pose.head<2>()));
+  }
+  EXPECT_EQ(p.passes(), 1);
+  EXPECT_LT(worst, 0.4) << "the robot may round corners a little, not leave the area";
+}
+
+TEST(Patroller, RejectsAGoalWithoutAnArea) {
+  Patroller p{PatrollerParams{}, "p"};
+  auto r = p.start(Params{{"area_id", Value{std::string{"A"}}}}, kT0);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("area"), std::string::npos);
+  auto bow = p.start(patrol_params(Polygon{{0, 0}, {2, 2}, {2, 0}, {0, 2}}), kT0);
+  EXPECT_FALSE(bow.has_value());
+}
+
+TEST(Patroller, WithoutRepeatOnePassAchievesTheGoal) {
+  PatrollerParams params;
+  params.repeat = false;
+  Patroller p{params, "p"};
+  ASSERT_TRUE(p.start(patrol_params(Polygon{{0, 0}, {4, 0}, {4, 4}, {0, 4}}), kT0).has_value());
+  Perception per;
+  Outcome last = Outcome::kRunning;
+  for (int i = 0; i < 5000 && last == Outcome::kRunning; ++i) {
+    Actions a = p.step(kT0 + i * 100ms, per);
+    last = a.outcome;
+    drive(per.pose, a.velocity, 0.1);
+  }
+  EXPECT_EQ(last, Outcome::kAchieved);
+}
+
+// --- MachineIdentifier -------------------------------------------------------------------
+
+struct Decision {
+  Outcome outcome = Outcome::kRunning;
+  std::vector<std::string> events;
+  std::string note;
+};
+
+// The robot stands at the object; readings arrive 200 ms after each request.
+Decision identify_with(const std::vector<TraceSample>& readings, IdentifierParams params = {}) {
+  MachineIdentifier m{params};
+  const Eigen::Vector2d obj{3.0, 0.0};
+  EXPECT_TRUE(m.start(object_params("o1", obj), kT0).has_value());
+  Perception per;
+  per.pose = {3.0 - params.standoff, 0.0, 0.0};
+  Decision d;
+  std::size_t next = 0;
+  std::optional<TimePoint> requested;
+  for (int i = 0; i < 1000; ++i) {
+    const TimePoint now = kT0 + i * 100ms;
+    if (requested && now - *requested >= 200ms && next < readings.size()) {
+      per.trace = readings[next++];
+      per.trace->stamp = now;
+      requested.reset();
+    }
+    Actions a = m.step(now, per);
+    if (a.request_trace) requested = now;
+    drive(per.pose, a.velocity, 0.1);
+    if (a.outcome != Outcome::kRunning) {
+      d.outcome = a.outcome;
+      for (const auto& e : a.events) {
+        d.events.push_back(e.cls.value());
+        EXPECT_EQ(std::get<std::string>(e.params.at("object")), "o1");
+        EXPECT_EQ(std::get<reorg::Point>(e.params.at("position")), (reorg::Point{3.0, 0.0}));
+      }
+      if (!a.notes.empty()) d.note = a.notes.back().status;
+      break;
+    }
+  }
+  return d;
+}
+
+TraceSample reading(double ppb, double confidence, bool fault = false) { return {ppb, confidence, fault, {}}; }
+
+TEST(MachineIdentifier, ConfidentHighConcentrationRaisesDefuse) {
+  auto d = identify_with({reading(500, 0.9), reading(450, 0.8), reading(520, 0.9)});
+  EXPECT_EQ(d.outcome, Outcome::kAchieved);
+  EXPECT_EQ(d.events, std::vector<std::string>{"defuse"});
+  EXPECT_EQ(d.note, "ied");
+}
+
+TEST(MachineIdentifier, ConfidentLowConcentrationIsInertAndRaisesNothing) {
+  auto d = identify_with({reading(10, 0.9), reading(20, 0.9), reading(5, 0.9)});
+  EXPECT_EQ(d.outcome, Outcome::kAchieved);
+  EXPECT_TRUE(d.events.empty());
+  EXPECT_EQ(d.note, "inert");
+}
+
+TEST(MachineIdentifier, BetweenTheThresholdsIsUncertain) {
+  auto d = identify_with({reading(200, 0.9), reading(210, 0.9), reading(190, 0.9)});
+  EXPECT_EQ(d.events, std::vector<std::string>{"uncertain"});
+}
+
+TEST(MachineIdentifier, HighButUnconfidentIsUncertain) {
+  auto d = identify_with({reading(900, 0.3), reading(900, 0.4), reading(900, 0.3)});
+  EXPECT_EQ(d.events, std::vector<std::string>{"uncertain"});
+}
+
+TEST(MachineIdentifier, ThresholdsAreInclusive) {
+  EXPECT_EQ(identify_with({reading(400, 0.6), reading(400, 0.6), reading(400, 0.6)}).events,
+            std::vector<std::string>{"defuse"});
+  EXPECT_TRUE(identify_with({reading(50, 0.6), reading(50, 0.6), reading(50, 0.6)}).events.empty());
+}
+
+TEST(MachineIdentifier, FaultyDetectorIsUncertain) {
+  auto d = identify_with({reading(0, 0, true), reading(0, 0, true), reading(0, 0, true)});
+  EXPECT_EQ(d.events, std::vector<std::string>{"uncertain"});
+}
+
+TEST(MachineIdentifier, NoReadingWithinTheTimeoutIsUncertain) {
+  auto d = identify_with({});
+  EXPECT_EQ(d.outcome, Outcome::kAchieved);
+  EXPECT_EQ(d.events, std::vector<std::string>{"uncertain"});
+}
+
+TEST(MachineIdentifier, DrivesToTheStandoffBeforeSampling) {
+  IdentifierParams params;
+  MachineIdentifier m{params};
+  const Eigen::Vector2d obj{6.0, 4.0};
+  ASSERT_TRUE(m.start(object_params("o", obj), kT0).has_value());
+  Perception per;
+  bool requested = false;
+  for (int i = 0; i < 3000 && !requested; ++i) {
+    Actions a = m.step(kT0 + i * 100ms, per);
+    requested = a.request_trace;
+    drive(per.pose, a.velocity, 0.1);
+  }
+  ASSERT_TRUE(requested);
+  EXPECT_EQ(m.phase(), MachineIdentifier::Phase::kSampling);
+  EXPECT_NEAR((per.pose.head<2>() - obj).norm(), params.standoff, params.follower.goal_tolerance + 0.05);
+}
+
+TEST(MachineIdentifier, FailsWhenTheObjectCannotBeReached) {
+  IdentifierParams params;
+  params.approach_timeout_s = 5.0;
+  MachineIdentifier m{params};
+  ASSERT_TRUE(m.start(object_params("o", {50.0, 0.0}), kT0).has_value());
+  Perception per;  // the robot never moves: its wheels are stuck
+  Outcome out = Outcome::kRunning;
+  for (int i = 0; i < 200 && out == Outcome::kRunning; ++i) out = m.step(kT0 + i * 100ms, per).outcome;
+  EXPECT_EQ(out, Outcome::kFailed);
+}
+
+// --- Defuser -----------------------------------------------------------------------------
+
+// A gripper that takes 0.5 s per move and holds the object when it is within 0.5 m of the gripper.
+struct SimGripper {
+  GripperPhase phase = GripperPhase::kClosed;
+  bool moving = false;
+  GripperCommand command_kind = GripperCommand::kStop;
+  TimePoint since{};
+  bool fault_on_close = false;
+  void command(GripperCommand c, TimePoint now) {
+    moving = true;
+    command_kind = c;
+    since = now;
+    phase = c == GripperCommand::kOpen ? GripperPhase::kOpening : GripperPhase::kClosing;
+  }
+  void update(TimePoint now, bool object_in_reach) {
+    if (!moving || now - since < 500ms) return;
+    if (command_kind == GripperCommand::kOpen) phase = GripperPhase::kOpen;
+    if (command_kind == GripperCommand::kClose) {
+      phase = fault_on_close ? GripperPhase::kFault : object_in_reach ? GripperPhase::kHolding : GripperPhase::kClosed;
+    }
+    if (command_kind == GripperCommand::kStop) phase = GripperPhase::kIdle;
+    moving = false;
+  }
+};
+
+struct DefuseRun {
+  Outcome outcome = Outcome::kRunning;
+  std::vector<Defuser::Phase> phases;
+  Eigen::Vector2d object;
+  std::string reason;
+};
+
+DefuseRun defuse(Eigen::Vector2d object, bool fault_on_close = false) {
+  DefuserParams params;
+  SafeZone zone{{-4.0, -3.0}, 1.5};
+  Defuser d{params, zone};
+  DefuseRun run;
+  run.object = object;
+  EXPECT_TRUE(d.start(object_params("o", object), kT0).has_value());
+  Perception per;
+  SimGripper g;
+  g.fault_on_close = fault_on_close;
+  for (int i = 0; i < 20000; ++i) {
+    const TimePoint now = kT0 + i * 100ms;
+    const Eigen::Vector2d grip = per.pose.head<2>() + params.grip_distance * Eigen::Vector2d{std::cos(per.pose.z()), std::sin(per.pose.z())};
+    g.update(now, (grip - run.object).norm() < 0.5);
+    per.gripper = g.phase;
+    Actions a = d.step(now, per);
+    if (run.phases.empty() || run.phases.back() != d.phase()) run.phases.push_back(d.phase());
+    if (a.gripper) g.command(*a.gripper, now);
+    drive(per.pose, a.velocity, 0.1);
+    if (g.phase == GripperPhase::kHolding) {
+      run.object = per.pose.head<2>() + params.grip_distance * Eigen::Vector2d{std::cos(per.pose.z()), std::sin(per.pose.z())};
+    }
+    if (a.outcome != Outcome::kRunning) {
+      run.outcome = a.outcome;
+      run.reason = a.reason;
+      break;
+    }
+  }
+  return run;
+}
+
+TEST(Defuser, GripsCarriesToTheSafeZoneReleasesAndAchieves) {
+  const DefuseRun run = defuse({5.0, 2.0});
+  EXPECT_EQ(run.outcome, Outcome::kAchieved) << run.reason;
+  using P = Defuser::Phase;
+  EXPECT_EQ(run.phases, (std::vector<P>{P::kApproach, P::kOpening, P::kClosing, P::kCarry, P::kReleasing, P::kBackoff,
+                                         P::kDone}));
+  EXPECT_LT((run.object - Eigen::Vector2d{-4.0, -3.0}).norm(), 1.5) << "the object ends in the safe zone";
+}
+
+TEST(Defuser, AGripperFaultFailsTheGoal) {
+  const DefuseRun run = defuse({3.0, 0.0}, true);
+  EXPECT_EQ(run.outcome, Outcome::kFailed);
+  EXPECT_NE(run.reason.find("gripper"), std::string::npos);
+}
+
+// --- AreaDivider -------------------------------------------------------------------------
+
+TeamMember member(const std::string& id, bool camera) {
+  TeamMember m{reorg::AgentId{id}, {}};
+  m.possesses[reorg::CapabilityId{"Communication"}] = 1.0;
+  m.possesses[reorg::CapabilityId{"Movement"}] = 1.0;
+  if (camera) m.possesses[reorg::CapabilityId{"SuspiciousObjectDetection"}] = 0.8;
+  return m;
+}
+
+TEST(AreaDivider, OneEqualAreaPerCapablePatroller) {
+  AreaDivider div{AreaDividerParams{}};
+  const Polygon monitored{{0, 0}, {30, 0}, {30, 10}, {0, 10}};
+  ASSERT_TRUE(div.start(Params{{"area", Value{to_model(monitored)}}}, kT0).has_value());
+  Perception per;
+  per.team = {member("p1", true), member("p2", true), member("identifier", false), member("p3", true)};
+  Actions a = div.step(kT0, per);
+  EXPECT_EQ(a.outcome, Outcome::kAchieved);
+  ASSERT_EQ(a.events.size(), 3u);
+  double sum = 0.0;
+  std::vector<std::string> ids;
+  for (const auto& e : a.events) {
+    EXPECT_EQ(e.cls.value(), "patrol");
+    ids.push_back(std::get<std::string>(e.params.at("area_id")));
+    const Polygon strip = from_model(std::get<reorg::Polygon>(e.params.at("area")));
+    EXPECT_NEAR(area(strip), 100.0, 1e-6);
+    EXPECT_TRUE(is_simple(strip));
+    sum += area(strip);
+  }
+  EXPECT_EQ(ids, (std::vector<std::string>{"A", "B", "C"}));
+  EXPECT_NEAR(sum, 300.0, 1e-6);
+}
+
+TEST(AreaDivider, WaitsForTheTeamThenMakesOneArea) {
+  AreaDividerParams params;
+  params.team_wait_s = 2.0;
+  AreaDivider div{params};
+  ASSERT_TRUE(div.start(Params{{"area", Value{to_model(kArea)}}}, kT0).has_value());
+  Perception per;
+  EXPECT_TRUE(div.step(kT0 + 1s, per).events.empty());
+  Actions a = div.step(kT0 + 2s, per);
+  EXPECT_EQ(a.events.size(), 1u);
+  EXPECT_EQ(a.outcome, Outcome::kAchieved);
+}
+
+TEST(AreaDivider, AConfiguredCountOverridesTheTeam) {
+  AreaDividerParams params;
+  params.areas = 5;
+  AreaDivider div{params};
+  ASSERT_TRUE(div.start(Params{{"area", Value{to_model(kArea)}}}, kT0).has_value());
+  EXPECT_EQ(div.step(kT0, Perception{}).events.size(), 5u);
+}
+
+TEST(AreaDivider, AreaNamesAreSpreadsheetColumns) {
+  EXPECT_EQ(AreaDivider::area_name(0), "A");
+  EXPECT_EQ(AreaDivider::area_name(25), "Z");
+  EXPECT_EQ(AreaDivider::area_name(26), "AA");
+  EXPECT_EQ(AreaDivider::area_name(27), "AB");
+}
+
+}  // namespace
+}  // namespace cadre::bridge
