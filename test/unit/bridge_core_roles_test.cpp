@@ -134,8 +134,8 @@ TEST(Patroller, RejectsAGoalWithoutAnArea) {
   auto r = p.start(Params{{"area_id", Value{std::string{"A"}}}}, kT0);
   ASSERT_FALSE(r.has_value());
   EXPECT_NE(r.error().message.find("area"), std::string::npos);
-  auto bow = p.start(patrol_params(Polygon{{0, 0}, {2, 2}, {2, 0}, {0, 2}}), kT0);
-  EXPECT_FALSE(bow.has_value());
+  auto flat = p.start(patrol_params(Polygon{{0, 0}, {1, 1}, {2, 2}}), kT0);
+  EXPECT_FALSE(flat.has_value());
 }
 
 TEST(Patroller, WithoutRepeatOnePassAchievesTheGoal) {
@@ -376,6 +376,29 @@ TEST(AreaDivider, OneEqualAreaPerCapablePatroller) {
   }
   EXPECT_EQ(ids, (std::vector<std::string>{"A", "B", "C"}));
   EXPECT_NEAR(sum, 300.0, 1e-6);
+}
+
+TEST(AreaDivider, PiecesOfAConcaveAreaArePatrollable) {
+  // A "C" open to the right: the right-hand strip is two bars joined by a zero-width bridge.
+  const Polygon c_shape{{0, 0}, {10, 0}, {10, 3}, {3, 3}, {3, 7}, {10, 7}, {10, 10}, {0, 10}};
+  AreaDividerParams params;
+  params.areas = 2;
+  AreaDivider div{params};
+  ASSERT_TRUE(div.start(Params{{"area", Value{to_model(c_shape)}}}, kT0).has_value());
+  Actions a = div.step(kT0, Perception{});
+  ASSERT_EQ(a.events.size(), 2u);
+  for (const auto& e : a.events) {
+    const Polygon strip = from_model(std::get<reorg::Polygon>(e.params.at("area")));
+    Patroller p{PatrollerParams{}, "p"};
+    ASSERT_TRUE(p.start(e.params, kT0).has_value());
+    for (double x = 0.05; x < 10.0; x += 0.1) {
+      for (double y = 0.05; y < 10.0; y += 0.1) {
+        if (contains(strip, {x, y})) {
+          ASSERT_LE(distance_to_path(p.path(), {x, y}), 1.0 + 1e-9) << x << "," << y;
+        }
+      }
+    }
+  }
 }
 
 TEST(AreaDivider, WaitsForTheTeamThenMakesOneArea) {

@@ -41,9 +41,13 @@ Result<Polygon> polygon_param(const reorg::Params& p, std::string_view name) {
   if (q == nullptr) return fail(ErrorCode::kInvalidInput, "goal parameter '{}' is not a polygon", name);
   Polygon poly = from_model(*q);
   if (poly.size() > 1 && (poly.front() - poly.back()).norm() < 1e-12) poly.pop_back();  // closed ring
-  if (!is_simple(poly)) {
-    return fail(ErrorCode::kInvalidInput,
-                "goal parameter '{}' is not a simple polygon (at least 3 points, an area, no crossing edges)", name);
+  // Weakly simple polygons are accepted: divide_vertical's pieces of a concave area may be
+  // several parts joined by zero-width bridges.
+  bool finite = poly.size() >= 3;
+  for (const auto& corner : poly) finite = finite && std::isfinite(corner.x()) && std::isfinite(corner.y());
+  if (!finite || area(poly) < 1e-9) {
+    return fail(ErrorCode::kInvalidInput, "goal parameter '{}' is not a polygon with an area (at least 3 finite points)",
+                name);
   }
   return poly;
 }
