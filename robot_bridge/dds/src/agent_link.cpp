@@ -30,6 +30,10 @@ struct AgentLink::Impl {
   std::optional<cd::Writer<cadre_ObjectReport>> object_writer;
   std::optional<cd::Reader<cadre_Assignment>> assignments_reader;
   std::optional<cd::Reader<cadre_Ack>> acks_reader;
+  std::optional<cd::Reader<cadre_AgentState>> agents_reader;
+  std::optional<cd::Reader<cadre_ObjectReport>> objects_reader;
+  std::map<std::string, wire::AgentStateMessage> team;
+  std::map<std::string, wire::ObjectReportMessage> objects;
 
   wire::AgentStateMessage state;
   std::int64_t last_state_ms = 0;
@@ -48,6 +52,7 @@ struct AgentLink::Impl {
   }
   void take_assignments(LinkUpdate& u);
   void take_acks(LinkUpdate& u);
+  void take_team(LinkUpdate& u);
 };
 
 AgentLink::AgentLink(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -90,6 +95,8 @@ Result<std::unique_ptr<AgentLink>> AgentLink::create(const LinkConfig& config) {
                                                                                cd::profiles::state_topic()));
   CADRE_TRY_EMPLACE(impl->assignments_reader, cd::Reader<cadre_Assignment>::create(p, *impl->assignments_topic));
   CADRE_TRY_EMPLACE(impl->acks_reader, cd::Reader<cadre_Ack>::create(p, *impl->acks_topic));
+  CADRE_TRY_EMPLACE(impl->agents_reader, cd::Reader<cadre_AgentState>::create(p, *impl->agents_topic));
+  CADRE_TRY_EMPLACE(impl->objects_reader, cd::Reader<cadre_ObjectReport>::create(p, *impl->objects_topic));
   CADRE_TRY_EMPLACE(impl->event_writer,
                     cd::Writer<cadre_Event>::create(p, *impl->events_topic, cd::profiles::sender_writer(impl->source)));
   CADRE_TRY_EMPLACE(impl->object_writer, cd::Writer<cadre_ObjectReport>::create(
@@ -130,6 +137,13 @@ Result<void> AgentLink::forget(std::uint64_t seq) {
   auto w = wire::to_wire(it->second);
   impl_->sent.erase(it);
   return impl_->event_writer->unregister(*w);
+}
+
+Result<void> AgentLink::forget_through(std::uint64_t watermark) {
+  while (!impl_->sent.empty() && impl_->sent.begin()->first <= watermark) {
+    if (auto ok = forget(impl_->sent.begin()->first); !ok) return ok;
+  }
+  return {};
 }
 
 Result<void> AgentLink::report(const wire::ObjectReportMessage& object) {
@@ -193,6 +207,33 @@ void AgentLink::Impl::take_acks(LinkUpdate& u) {
   if (!drained) u.errors.push_back(fmt::format("acks: {}", drained.error().message));
 }
 
+void AgentLink::Impl::take_team(LinkUpdate& u) {
+  auto agents = agents_reader->for_each_taken([&](auto s) {
+    const std::string id = s->agent_id != nullptr ? s->agent_id : "";
+    if (!s.valid()) {
+      if (s.instance_state() != cd::InstanceState::kAlive) team.erase(id);  // gone or disposed
+      return;
+    }
+    auto m = wire::from_wire(s.data());
+    if (!m) {
+      u.errors.push_back(fmt::format("ignored agent state: {}", m.error().message));
+      return;
+    }
+    if (m->agent.id.value() != config.agent_id) team[m->agent.id.value()] = std::move(*m);
+  });
+  if (!agents) u.errors.push_back(fmt::format("agents: {}", agents.error().message));
+  auto reports = objects_reader->for_each_taken([&](auto s) {
+    if (!s.valid()) return;
+    auto m = wire::from_wire(s.data());
+    if (!m) {
+      u.errors.push_back(fmt::format("ignored object report: {}", m.error().message));
+      return;
+    }
+    objects[m->object.value()] = std::move(*m);
+  });
+  if (!reports) u.errors.push_back(fmt::format("objects: {}", reports.error().message));
+}
+
 Result<LinkUpdate> AgentLink::poll(std::int64_t now_ms) {
   Impl& n = *impl_;
   LinkUpdate u;
@@ -205,7 +246,10 @@ Result<LinkUpdate> AgentLink::poll(std::int64_t now_ms) {
   }
   n.take_assignments(u);
   n.take_acks(u);
+  n.take_team(u);
   u.held = n.held;
+  u.team = n.team;
+  u.objects = n.objects;
   u.epoch = n.highest_epoch;
   return u;
 }

@@ -2,7 +2,8 @@
 // It announces the agent (cadre/agents, MANUAL_BY_PARTICIPANT liveliness, asserted every lease/5
 // and the state re-written every lease/2, see services/dds/README.md for why both), follows the
 // agent's assignments under the "highest epoch only" rule, sends the events it is given and
-// reports the acks, and publishes object reports (cadre/objects). No resending and no numbering
+// reports the acks, and publishes object reports (cadre/objects). It also keeps the team's
+// announced states (for the area divider) and the objects reported so far (for dedupe). No resending and no numbering
 // here: the bridge core's Outbox decides what to (re)send; the link only writes and reads.
 //
 //   auto link = AgentLink::create({.agent_id = "patroller-1", .types = {"Patroller"}, .domain_id = 7});
@@ -51,6 +52,9 @@ struct LinkUpdate {
   std::optional<std::uint64_t> acked;      // a new ack watermark for this sender
   std::vector<std::pair<std::uint64_t, std::string>> rejected;  // seq, reason
   std::vector<std::string> errors;         // samples that failed validation, one line each
+  // The other agents' latest announced states (writer alive) and every object reported so far.
+  std::map<std::string, reorg::wire::AgentStateMessage> team;
+  std::map<std::string, reorg::wire::ObjectReportMessage> objects;
 };
 
 class AgentLink {
@@ -66,6 +70,7 @@ class AgentLink {
                                        std::uint32_t status, std::int64_t now_ms);
   [[nodiscard]] Result<void> send(const reorg::wire::EventMessage& event);
   [[nodiscard]] Result<void> forget(std::uint64_t seq);  // unregister an acknowledged event
+  [[nodiscard]] Result<void> forget_through(std::uint64_t watermark);  // every sent seq <= watermark
   [[nodiscard]] Result<void> report(const reorg::wire::ObjectReportMessage& object);
   [[nodiscard]] Result<LinkUpdate> poll(std::int64_t now_ms);
 

@@ -1,0 +1,68 @@
+// Bridge: one robot's Execution Component (OBAA) as a process: the drivers (P3-AT base over
+// ARCOS, CAN payload bus, camera + detector), the health model, the Role Control Component with
+// the IED role behaviours, the outbox, and the robot's presence on DDS (AgentLink).
+//
+//   BridgeOptions o{.robot_config = "config/robots/patroller.yaml", .org = "config/organizations/ied.yaml"};
+//   o.agent_id = "patroller-1"; o.base = "127.0.0.1:8101"; o.camera = "sim:/tmp/cadre-sim/patroller-1.camera";
+//   auto bridge = Bridge::create(o);                  // bad config: an error, nothing started
+//   (*bridge)->run(stop);                             // until `stop`; SIGTERM sets it
+//
+// One loop, every tick_ms (default 20 ms): step the base driver (pose from odometry, offset by the
+// start pose), the payload bus (trace readings, gripper state, node health), read a camera frame
+// when one is ready (detector -> detections; health score); poll the link (assignments of the
+// newest epoch, acks, the team, known objects); hand changed assignments to the RCC; tick the RCC
+// with the perception; send its velocity (or stop: no role drives), gripper and trace commands;
+// enqueue its events and outcomes in the outbox (persisted before they are sent) and send what is
+// due; report object notes; re-announce possesses when the health model says they moved.
+// Device sources: base "HOST:PORT" (TCP, MobileSim / cadre-sim) or a serial device path; CAN
+// "sim:PATH" (cadre-sim's seqpacket socket) or an interface name (SocketCAN); camera "sim:PATH"
+// (cadre-sim's frame socket), "/dev/videoN" or a video file; "none" leaves a device out (its
+// capability is then 0). Command-line values override the robot config's devices. A CAN bus or
+// camera that cannot be opened is retried every 2 s (logged once); the base driver reconnects
+// by itself. Thread-safety: one thread.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "cadre/common/error.hpp"
+
+namespace cadre::bridge_app {
+
+struct BridgeOptions {
+  std::string robot_config;           // config/robots/*.yaml
+  std::string org;                    // the organization (names are checked against it)
+  std::string agent_id;               // overrides the config's id when set
+  std::optional<std::string> base;    // device overrides (see above)
+  std::optional<std::string> can;
+  std::optional<std::string> camera;
+  double start_x = 0.0, start_y = 0.0, start_theta = 0.0;  // where odometry's origin is in the world
+  std::string state_file;             // outbox state; default: the config's, else /tmp/cadre-<id>.outbox.json
+  std::uint32_t domain_id = 0;
+  std::int64_t lease_ms = 500;
+  std::int64_t tick_ms = 20;
+  std::function<void(const std::string&)> log;  // one line; default stderr
+};
+
+class Bridge {
+ public:
+  [[nodiscard]] static Result<std::unique_ptr<Bridge>> create(BridgeOptions options);
+  ~Bridge();
+  Bridge(const Bridge&) = delete;
+  Bridge& operator=(const Bridge&) = delete;
+  // Loops until `stop`; fails only when DDS fails (device trouble lowers possesses instead).
+  [[nodiscard]] Result<void> run(const std::atomic<bool>& stop, const std::function<void()>& on_tick = {});
+  [[nodiscard]] Result<void> tick();
+
+  struct Impl;
+
+ private:
+  explicit Bridge(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cadre::bridge_app

@@ -1,0 +1,400 @@
+#include "cadre/bridge_app/bridge.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "cadre/arcos/base_driver.hpp"
+#include "cadre/arcos/transport.hpp"
+#include "cadre/bridge/health.hpp"
+#include "cadre/bridge/outbox.hpp"
+#include "cadre/bridge/robot_config.hpp"
+#include "cadre/bridge/role_control.hpp"
+#include "cadre/bridge_dds/agent_link.hpp"
+#include "cadre/camera/detector.hpp"
+#include "cadre/camera/frame_source.hpp"
+#include "cadre/camera/health.hpp"
+#include "cadre/can/frame_stream.hpp"
+#include "cadre/can/payload_bus.hpp"
+#include "cadre/reorg/config/loader.hpp"
+#include "cadre/sim_client/sim_client.hpp"
+
+namespace cadre::bridge_app {
+
+namespace wire = ::cadre::reorg::wire;
+using bridge::TimePoint;
+using std::chrono::milliseconds;
+
+namespace {
+
+std::int64_t to_ms(TimePoint t) {
+  return std::chrono::duration_cast<milliseconds>(t.time_since_epoch()).count();
+}
+
+bool starts_with(const std::string& s, std::string_view prefix) { return s.rfind(prefix, 0) == 0; }
+
+bridge::GripperPhase phase_of(const can::GripperStatus& s) {
+  switch (s.state) {
+    case can::GripperState::kOpening: return bridge::GripperPhase::kOpening;
+    case can::GripperState::kOpen: return bridge::GripperPhase::kOpen;
+    case can::GripperState::kClosing: return bridge::GripperPhase::kClosing;
+    case can::GripperState::kClosed: return bridge::GripperPhase::kClosed;
+    case can::GripperState::kHolding: return bridge::GripperPhase::kHolding;
+    case can::GripperState::kFault: return bridge::GripperPhase::kFault;
+    case can::GripperState::kIdle: break;
+  }
+  return bridge::GripperPhase::kUnknown;
+}
+
+wire::ObjectClass class_of(const std::string& status) {
+  if (status == "ied") return wire::ObjectClass::kIed;
+  if (status == "inert") return wire::ObjectClass::kInert;
+  return wire::ObjectClass::kSuspicious;  // suspicious, uncertain (pending), disposed (an IED gone)
+}
+
+}  // namespace
+
+struct Bridge::Impl {
+  BridgeOptions options;
+  bridge::RobotConfig config;
+  std::unique_ptr<bridge_dds::AgentLink> link;
+  std::optional<arcos::BaseDriver> base;
+  std::unique_ptr<can::FrameStream> can_stream;
+  std::optional<can::PayloadBus> bus;
+  std::unique_ptr<camera::FrameSource> camera_source;
+  std::optional<camera::SuspiciousObjectDetector> detector;
+  camera::CameraHealth camera_health;
+  std::optional<bridge::HealthModel> health;
+  std::optional<bridge::RoleControl> rcc;
+  std::unique_ptr<bridge::FileStateStore> store;
+  std::optional<bridge::Outbox> outbox;
+
+  Eigen::Vector3d start = Eigen::Vector3d::Zero();
+  std::vector<bridge::Detection> detections;
+  std::optional<bridge::TraceSample> trace;
+  bridge::GripperPhase gripper = bridge::GripperPhase::kUnknown;
+  std::map<std::uint64_t, bridge_dds::HeldGoal> held;
+  bridge_dds::LinkUpdate last_update;
+  std::map<std::string, double> possesses;
+  bool can_started = false;
+
+  void log(const std::string& line) const { options.log(line); }
+
+  Result<void> open_devices(TimePoint now);
+  void reopen_payloads(TimePoint now);
+  // Logs a device problem once, not at every retry.
+  void complain(std::string& last, const std::string& line) const {
+    if (line != last) log(line);
+    last = line;
+  }
+  std::string last_can_error, last_camera_error;
+  static constexpr std::chrono::seconds kReopenEvery{2};
+  TimePoint next_reopen{};
+  Eigen::Vector3d world_pose() const;
+  void read_camera(TimePoint now);
+  void read_bus(TimePoint now);
+  bridge::HealthReadings readings(TimePoint now) const;
+  Result<void> act(const bridge::TickOutput& out, TimePoint now);
+  Result<void> step(TimePoint now);
+};
+
+Result<void> Bridge::Impl::open_devices(TimePoint now) {
+  const auto& d = config.devices;
+  if (d.base) {
+    std::string spec = options.base.value_or(
+        d.base->transport == bridge::BaseDevice::Transport::kTcp ? fmt::format("{}:{}", d.base->host, d.base->port)
+                                                                 : d.base->serial_path);
+    const int baud = static_cast<int>(d.base->baud);
+    base.emplace(arcos::DriverConfig{}, [spec, baud]() { return arcos::open_transport(spec, baud); });
+    if (auto ok = base->connect(now); !ok) log(fmt::format("base {}: {} (retrying)", spec, ok.error().message));
+  }
+  if (d.camera) {
+    auto det = camera::SuspiciousObjectDetector::create(camera::CameraIntrinsics{});
+    if (!det) return fail(det.error().code, "detector: {}", det.error().message);
+    detector.emplace(std::move(*det));
+  }
+  reopen_payloads(now);
+  return {};
+}
+
+// CAN and camera: opened now, and again every kReopenEvery while they cannot be (the simulator
+// may start later, a USB camera may be replugged); meanwhile their capabilities are 0.
+void Bridge::Impl::reopen_payloads(TimePoint now) {
+  if (now < next_reopen) return;
+  next_reopen = now + kReopenEvery;
+  const auto& d = config.devices;
+  if (d.can && !bus && options.can != "none") {
+    const std::string spec = options.can.value_or(d.can->interface);
+    auto stream = starts_with(spec, "sim:") ? sim_client::connect_sim_can(spec.substr(4))
+                                            : can::open_can_raw({.interface = spec});
+    if (!stream) {
+      complain(last_can_error, fmt::format("CAN {}: {} (retrying every {} s)", spec, stream.error().message,
+                                           kReopenEvery.count()));
+    } else {
+      last_can_error.clear();
+      can_stream = std::move(*stream);
+      can::PayloadBusConfig bc;
+      if (d.can->trace_detector) {
+        bc.nodes.push_back({can::PayloadKind::kTraceDetector, can::NodeId{*d.can->trace_detector}});
+      }
+      if (d.can->gripper) bc.nodes.push_back({can::PayloadKind::kGripper, can::NodeId{*d.can->gripper}});
+      auto b = can::PayloadBus::create(*can_stream, std::move(bc));
+      if (!b) {
+        log(fmt::format("CAN {}: {}", spec, b.error().message));
+        can_stream.reset();
+      } else {
+        bus.emplace(std::move(*b));
+        can_started = false;
+        log(fmt::format("CAN {}: open", spec));
+      }
+    }
+  }
+  if (d.camera && !camera_source && options.camera != "none") {
+    const std::string spec = options.camera.value_or(d.camera->source);
+    Result<std::unique_ptr<camera::FrameSource>> src =
+        starts_with(spec, "sim:")     ? sim_client::connect_sim_camera(spec.substr(4))
+        : starts_with(spec, "/dev/") ? camera::open_v4l2(spec)
+                                      : camera::open_video_file(spec);
+    if (!src) {
+      complain(last_camera_error, fmt::format("camera {}: {} (retrying every {} s)", spec, src.error().message,
+                                              kReopenEvery.count()));
+    } else {
+      last_camera_error.clear();
+      camera_source = std::move(*src);
+      log(fmt::format("camera {}: open", spec));
+    }
+  }
+}
+
+Eigen::Vector3d Bridge::Impl::world_pose() const {
+  if (!base) return start;
+  const Eigen::Vector3d& o = base->state().pose;
+  const double c = std::cos(start.z()), s = std::sin(start.z());
+  return {start.x() + c * o.x() - s * o.y(), start.y() + s * o.x() + c * o.y(),
+          std::remainder(start.z() + o.z(), 2.0 * M_PI)};
+}
+
+void Bridge::Impl::read_camera(TimePoint now) {
+  if (!camera_source) return;
+  auto frame = camera_source->next();
+  const auto stamp = std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch());
+  if (!frame) {
+    camera_health.observe_error(stamp);
+    return;
+  }
+  if (!frame->has_value()) return;  // none ready
+  camera::Frame f = std::move(**frame);
+  f.stamp = stamp;
+  camera_health.observe(f);
+  detections.clear();
+  auto found = detector->detect(f.image);
+  if (!found) return;
+  for (const auto& d : *found) detections.push_back({d.bearing_rad, d.range_m, d.confidence});
+}
+
+void Bridge::Impl::read_bus(TimePoint now) {
+  if (!bus) return;
+  if (!can_started) {
+    if (auto ok = bus->start(now); ok) can_started = true;
+  }
+  can::BusUpdate u = bus->step(now);
+  for (const auto& t : u.traces) {
+    trace = bridge::TraceSample{static_cast<double>(t.concentration_ppb), t.confidence_pct / 100.0, t.fault(), now};
+  }
+  if (!u.gripper.empty()) gripper = phase_of(u.gripper.back());
+  for (const auto& c : u.capability_changes) log(fmt::format("payload: {} = {} ({})", c.capability, c.value, c.reason));
+  if (u.stream_error) {
+    log(fmt::format("payload bus: {} (reopening)", u.stream_error->message));
+    bus.reset();
+    can_stream.reset();
+  }
+}
+
+bridge::HealthReadings Bridge::Impl::readings(TimePoint now) const {
+  bridge::HealthReadings h;
+  if (base) {
+    const auto& s = base->state();
+    h.base = bridge::BaseHealth{s.connected, s.left_stalled, s.right_stalled, s.estop, s.battery_v};
+  }
+  if (camera_source) {
+    h.camera_score = camera_health.report(std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()))
+                         .score;
+  }
+  if (bus) {
+    for (const auto& n : bus->health(now)) {
+      auto& r = n.kind == can::PayloadKind::kTraceDetector ? h.trace_detector : h.gripper;
+      r.alive = n.alive;
+      r.fault = n.fault;
+    }
+  }
+  return h;
+}
+
+Result<void> Bridge::Impl::act(const bridge::TickOutput& out, TimePoint now) {
+  if (base) {
+    if (out.velocity) {
+      base->set_velocity(out.velocity->v, out.velocity->w, now);
+    } else {
+      base->clear_command(now);
+    }
+  }
+  if (bus && out.gripper) {
+    const auto kind = *out.gripper == bridge::GripperCommand::kOpen    ? can::GripperCommandKind::kOpen
+                      : *out.gripper == bridge::GripperCommand::kClose ? can::GripperCommandKind::kClose
+                                                                        : can::GripperCommandKind::kStop;
+    if (auto ok = bus->command_gripper(kind, 60, now); !ok) log(fmt::format("gripper: {}", ok.error().message));
+  }
+  if (bus && out.request_trace) {
+    if (auto ok = bus->request_sample(now); !ok) log(fmt::format("trace: {}", ok.error().message));
+  }
+  for (const auto& e : out.events) {
+    auto seq = outbox->enqueue(reorg::AppEvent{e.event.cls, e.event.params, e.goal}, now);
+    if (!seq) return fail(seq.error().code, "outbox: {}", seq.error().message);
+    log(fmt::format("event {} {} on goal {}", *seq, e.event.cls.value(), e.goal.value));
+  }
+  for (const auto& a : out.achieved) {
+    auto seq = outbox->enqueue(reorg::GoalAchieved{a.goal}, now);
+    if (!seq) return fail(seq.error().code, "outbox: {}", seq.error().message);
+    log(fmt::format("achieved goal {} ({})", a.goal.value, a.reason));
+  }
+  for (const auto& f : out.failed) {
+    auto seq = outbox->enqueue(reorg::GoalFailed{f.goal}, now);
+    if (!seq) return fail(seq.error().code, "outbox: {}", seq.error().message);
+    log(fmt::format("failed goal {} ({})", f.goal.value, f.reason));
+  }
+  for (const auto& n : out.notes) {
+    wire::ObjectReportMessage m{wire::ObjectId{n.note.object},
+                                reorg::Point{n.note.position.x(), n.note.position.y()},
+                                class_of(n.note.status), 1.0, config.id, n.note.status == "uncertain"};
+    if (auto ok = link->report(m); !ok) log(fmt::format("object report: {}", ok.error().message));
+  }
+  for (const bridge::Outgoing& o : outbox->due(now)) {
+    wire::EventBody body = std::visit([](const auto& b) -> wire::EventBody { return b; }, o.body);
+    if (auto ok = link->send(wire::EventMessage{wire::SenderId{o.sender}, o.seq, std::move(body)}); !ok) return ok;
+  }
+  return {};
+}
+
+Result<void> Bridge::Impl::step(TimePoint now) {
+  if (base) base->step(now);
+  reopen_payloads(now);
+  read_bus(now);
+  read_camera(now);
+  auto u = link->poll(to_ms(now));
+  if (!u) return std::unexpected(u.error());
+  for (const auto& e : u->errors) log(e);
+  for (const auto& [seq, reason] : u->rejected) log(fmt::format("event {} rejected: {}", seq, reason));
+  if (u->acked) {
+    if (auto ok = outbox->acknowledge(*u->acked); !ok) log(fmt::format("outbox: {}", ok.error().message));
+    if (auto ok = link->forget_through(*u->acked); !ok) log(fmt::format("events: {}", ok.error().message));
+  }
+  if (u->held != held || u->held_changed) {
+    std::vector<bridge::RoleAssignment> as;
+    for (const auto& [g, h] : u->held) {
+      as.push_back({reorg::GoalId{g}, reorg::RoleId{h.role}, reorg::GoalClassId{h.goal_class}, h.params});
+    }
+    auto changes = rcc->set_assignments(as, now);
+    for (const auto& g : changes.started) log(fmt::format("started goal {} ({})", g.value, u->held.at(g.value).role));
+    for (const auto& g : changes.stopped) log(fmt::format("stopped goal {}", g.value));
+    for (const auto& [g, why] : changes.rejected) log(fmt::format("cannot pursue goal {}: {}", g.value, why));
+    held = u->held;
+  }
+  bridge::Perception p;
+  p.pose = world_pose();
+  p.detections = detections;
+  if (config.devices.camera) p.camera_mount = config.devices.camera->mount;
+  p.trace = trace;
+  p.gripper = gripper;
+  for (const auto& [id, m] : u->team) p.team.push_back({m.agent.id, m.agent.possesses});
+  for (const auto& [id, o] : u->objects) {
+    p.known_objects.push_back({id, Eigen::Vector2d{o.position.x, o.position.y}});
+  }
+  const bridge::TickOutput out = rcc->tick(now, p);
+  if (auto ok = act(out, now); !ok) return ok;
+  detections.clear();  // each frame's detections are seen once
+
+  if (auto changed = health->update(readings(now))) {
+    possesses.clear();
+    for (const auto& [c, v] : *changed) possesses[c.value()] = v;
+  }
+  std::uint32_t status = wire::agent_status::kReady;
+  if (base && base->state().estop) status |= wire::agent_status::kEstop;
+  if (out.velocity && (out.velocity->v != 0.0 || out.velocity->w != 0.0)) status |= wire::agent_status::kMoving;
+  const Eigen::Vector3d pose = world_pose();
+  return link->set_state(possesses, wire::Pose{pose.x(), pose.y(), pose.z()}, status, to_ms(now));
+}
+
+Bridge::Bridge(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Bridge::~Bridge() {
+  if (impl_ && impl_->base) impl_->base->disconnect();
+}
+
+Result<std::unique_ptr<Bridge>> Bridge::create(BridgeOptions options) {
+  if (!options.log) {
+    options.log = [](const std::string& line) {
+      std::fprintf(stderr, "%s\n", line.c_str());
+      std::fflush(stderr);
+    };
+  }
+  if (options.tick_ms < 1 || options.tick_ms > 1000) {
+    return fail(ErrorCode::kInvalidInput, "tick: {} ms is outside 1..1000", options.tick_ms);
+  }
+  auto org = reorg::config::load_organization(options.org);
+  if (!org) return std::unexpected(org.error());
+  auto config = bridge::load_robot_config(options.robot_config, &*org);
+  if (!config) return std::unexpected(config.error());
+  auto impl = std::make_unique<Impl>();
+  impl->options = std::move(options);
+  impl->config = std::move(*config);
+  BridgeOptions& o = impl->options;
+  if (!o.agent_id.empty()) impl->config.id = reorg::AgentId{o.agent_id};
+  const std::string id = impl->config.id.value();
+  impl->start = {o.start_x, o.start_y, o.start_theta};
+
+  std::vector<std::string> types;
+  for (const auto& t : impl->config.agent_types) types.push_back(t.value());
+  auto link = bridge_dds::AgentLink::create({id, types, o.lease_ms, o.domain_id});
+  if (!link) return std::unexpected(link.error());
+  impl->link = std::move(*link);
+
+  std::string state_file = !o.state_file.empty()            ? o.state_file
+                           : !impl->config.state_file.empty() ? impl->config.state_file
+                                                               : fmt::format("/tmp/cadre-{}.outbox.json", id);
+  impl->store = std::make_unique<bridge::FileStateStore>(state_file);
+  auto box = bridge::Outbox::open(impl->link->source(), *impl->store);
+  if (!box) return fail(box.error().code, "outbox {}: {}", state_file, box.error().message);
+  impl->outbox.emplace(std::move(*box));
+
+  impl->health.emplace(impl->config);
+  // Object ids unique to this run of this robot: "<id>.<start time in ms>-<n>".
+  const auto t0 = to_ms(bridge::Clock::now());
+  impl->rcc.emplace(bridge::RoleControl::from_config(impl->config, fmt::format("{}.{}", id, t0)));
+  if (auto ok = impl->open_devices(bridge::Clock::now()); !ok) return std::unexpected(ok.error());
+  impl->log(fmt::format("bridge {} ({}) up: base {}, CAN {}, camera {}; outbox {} (next seq {})", id,
+                        fmt::join(types, ","), impl->base ? "yes" : "no", impl->bus ? "yes" : "no",
+                        impl->camera_source ? "yes" : "no", state_file, impl->outbox->next_seq()));
+  return std::unique_ptr<Bridge>{new Bridge{std::move(impl)}};
+}
+
+Result<void> Bridge::tick() { return impl_->step(bridge::Clock::now()); }
+
+Result<void> Bridge::run(const std::atomic<bool>& stop, const std::function<void()>& on_tick) {
+  const milliseconds period{impl_->options.tick_ms};
+  auto next = bridge::Clock::now();
+  while (!stop.load()) {
+    if (auto ok = tick(); !ok) return ok;
+    if (on_tick) on_tick();
+    next += period;
+    const auto now = bridge::Clock::now();
+    if (next < now) next = now;  // late: no catch-up burst
+    std::this_thread::sleep_until(next);
+  }
+  return {};
+}
+
+}  // namespace cadre::bridge_app
