@@ -9,3 +9,16 @@ target_compile_definitions(reorgd_system_test PRIVATE
   CADRE_REORGD="$<TARGET_FILE:cadre-reorgd>"
   CADRE_TEST_AGENT="$<TARGET_FILE:cadre-test-agent>")
 add_dependencies(reorgd_system_test cadre-reorgd cadre-test-agent)
+
+# The IED team in simulation: cadre-sim + cadre-bridge per robot + cadre-reorgd + a test agent.
+cadre_add_test(NAME team_sim_test
+  SRCS team_sim_test.cpp
+  DEPS cadre::testing fmt::fmt
+  LABELS system
+  TIMEOUT 300)
+target_compile_definitions(team_sim_test PRIVATE
+  CADRE_REORGD="$<TARGET_FILE:cadre-reorgd>"
+  CADRE_TEST_AGENT="$<TARGET_FILE:cadre-test-agent>"
+  CADRE_SIM="$<TARGET_FILE:cadre-sim>"
+  CADRE_BRIDGE="$<TARGET_FILE:cadre-bridge>")
+add_dependencies(team_sim_test cadre-reorgd cadre-test-agent cadre-sim cadre-bridge)
