@@ -18,5 +18,5 @@ roles:
     grip_attempts: 2
   MachineIdentifier: {rate_hz: 5, max_speed: 0.3}
   AreaDivider: {rate_hz: 1, areas: 0, team_wait_s: 3}
-safe_zone: {center: [-5.0, -5.0], radius: 2.0}
+safe_zone: {center: [18.25, 1.75], radius: 1.0}   # config/worlds/ied-lab.yaml's safe zone
 state_file: defuser-1.outbox.json

@@ -1,0 +1,94 @@
+#!/usr/bin/env bash
+# The IED team in simulation, live: cadre-sim (config/worlds/ied-lab.yaml), three cadre-reorgd
+# replicas, one cadre-bridge per robot and a stand-in for the operator's laptop, all on the
+# loopback DDS config. The operator asks to monitor the area; the team divides it, patrols,
+# identifies what the cameras find and carries IEDs to the safe zone. Part-way through a
+# patroller is killed (kill -9) and then the primary replica: the team reorganizes each time.
+# Prints one line per thing that happens. Usage: deploy/sim-team.sh [SECONDS] (default 90).
+# Needs a build (deploy/bootstrap.sh). Logs stay in $CADRE_SIM_DIR (default a new /tmp folder).
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build=${CADRE_BUILD_DIR:-$here/build}
+seconds=${1:-90}
+dir=${CADRE_SIM_DIR:-$(mktemp -d /tmp/cadre-sim-team.XXXXXX)}
+mkdir -p "$dir"
+export CYCLONEDDS_URI="file://$here/config/cyclonedds/loopback.xml"
+domain=$(( 100 + $$ % 100 ))
+port=$(( 30000 + $$ % 1000 * 8 ))
+org="$here/config/organizations/ied.yaml"
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
+trap cleanup EXIT
+t0=$(date +%s)
+say() { printf '%5ss  %s\n' "$(( $(date +%s) - t0 ))" "$*"; }
+# Follows a log file, prefixing the lines that tell the story.
+follow() {
+  local name=$1 file=$2 pattern=$3
+  tail -n +1 -F "$file" 2>/dev/null | grep --line-buffered -E "$pattern" | while IFS= read -r line; do say "[$name] $line"; done &
+  pids+=($!)
+}
+
+mkfifo "$dir/sim.in" "$dir/laptop.in"
+sleep 100000 > "$dir/sim.in" & pids+=($!)
+sleep 100000 > "$dir/laptop.in" & pids+=($!)
+"$build/robot_bridge/sim/app/cadre-sim" --world "$here/config/worlds/ied-lab.yaml" --run-dir "$dir/sim" \
+  --base-port "$port" --status-ms 1000 < "$dir/sim.in" > "$dir/sim.out" 2> "$dir/sim.err" & pids+=($!)
+until grep -q '^ready' "$dir/sim.out" 2>/dev/null; do sleep 0.2; done
+say "cadre-sim: world ied-lab (20 x 20 m, 2 IEDs, 2 inert look-alikes), 5 robots; logs in $dir"
+
+declare -A replica_pid
+for r in r1:30 r2:20 r3:10; do
+  id=${r%%:*}
+  "$build/services/reorg/app/cadre-reorgd" --org "$org" --replica-id "$id" --strength "${r#*:}" \
+    --journal "$dir/$id.db" --domain "$domain" --grace-ms 500 2> "$dir/$id.err" & pids+=($!)
+  replica_pid[$id]=$!
+  disown $!
+  follow "$id" "$dir/$id.err" 'primary now|steps down|notice (agent_lost|unassignable)'
+done
+
+declare -A bridge_pid
+i=0
+for r in patroller-1:patroller:1 patroller-2:patroller:2 patroller-3:patroller:3 identifier-1:identifier:4 defuser-1:defuser:5; do
+  IFS=: read -r id cfg x <<< "$r"
+  devices=()
+  case $cfg in
+    patroller) devices=(--camera "sim:$dir/sim/$id.camera") ;;
+    identifier) devices=(--camera none --can "sim:$dir/sim/$id.can") ;;
+    defuser) devices=(--can "sim:$dir/sim/$id.can") ;;
+  esac
+  "$build/robot_bridge/app/cadre-bridge" --robot "$here/config/robots/$cfg.yaml" --org "$org" --id "$id" \
+    --base "127.0.0.1:$(( port + i ))" --start-pose "$x,1,1.5708" --state-file "$dir/$id.outbox.json" \
+    --domain "$domain" "${devices[@]}" 2> "$dir/$id.err" & pids+=($!)
+  bridge_pid[$id]=$!
+  disown $!
+  follow "$id" "$dir/$id.err" 'started goal|stopped goal|event [0-9]+|achieved|failed|cannot'
+  i=$(( i + 1 ))
+done
+"$build/robot_bridge/test_agent/cadre-test-agent" --id laptop --types Laptop \
+  --possesses Communication=1,UserInterface=1,HumanIdentificationDisplay=1 --domain "$domain" \
+  < "$dir/laptop.in" > "$dir/laptop.out" 2> "$dir/laptop.err" & pids+=($!)
+
+until grep -q 'InteractWithUser' "$dir/laptop.out" 2>/dev/null; do sleep 0.2; done
+goal=$(awk '/InteractWithUser/ {print $2; exit}' "$dir/laptop.out")
+say "operator: monitor the area (0,0)-(20,20)"
+echo "event monitor $goal area=0,0;20,0;20,20;0,20" > "$dir/laptop.in"
+
+killed_patroller=false killed_primary=false
+while (( $(date +%s) - t0 < seconds )); do
+  sleep 1
+  elapsed=$(( $(date +%s) - t0 ))
+  if ! $killed_patroller && (( elapsed >= seconds / 3 )); then
+    say "fault: kill -9 patroller-2's bridge"; kill -9 "${bridge_pid[patroller-2]}"; killed_patroller=true
+  fi
+  if ! $killed_primary && (( elapsed >= seconds / 2 )); then
+    epoch=$(awk '/^epoch/ {e=$2} END {print e}' "$dir/laptop.out")
+    slot=$(( epoch % 1024 ))
+    for r in r1:30 r2:20 r3:10; do
+      if [ "${r#*:}" = "$slot" ]; then say "fault: kill -9 the primary replica ${r%%:*} (epoch $epoch)"; kill -9 "${replica_pid[${r%%:*}]}"; fi
+    done
+    killed_primary=true
+  fi
+  if grep -q '"state":"disposed"' <(tail -n 1 "$dir/sim.out"); then say "an IED is in the safe zone"; break; fi
+done
+last=$(tail -n 1 "$dir/sim.out")
+say "end: $(grep -o '"id":"ied-[0-9]*","kind":"ied","state":"[a-z_]*"' <<< "$last" | sed 's/"id":"\([^"]*\)","kind":"ied","state":"\([^"]*\)"/\1 \2/' | paste -sd, -)"
