@@ -22,3 +22,4 @@ target_compile_definitions(team_sim_test PRIVATE
   CADRE_SIM="$<TARGET_FILE:cadre-sim>"
   CADRE_BRIDGE="$<TARGET_FILE:cadre-bridge>")
 add_dependencies(team_sim_test cadre-reorgd cadre-test-agent cadre-sim cadre-bridge)
+include(${CMAKE_CURRENT_SOURCE_DIR}/console.cmake)
