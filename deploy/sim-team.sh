@@ -73,10 +73,17 @@ goal=$(awk '/InteractWithUser/ {print $2; exit}' "$dir/laptop.out")
 say "operator: monitor the area (0,0)-(20,20)"
 echo "event monitor $goal area=0,0;20,0;20,20;0,20" > "$dir/laptop.in"
 
-killed_patroller=false killed_primary=false
+# The operator's console in batch mode shows the team's state now and then.
+console() {
+  echo "----- cadre-console --exec \"$1\" -----"
+  "$build/operator_console/app/cadre-console" --domain "$domain" --wait-ms 3000 --exec "$1" || true
+  echo "-----"
+}
+killed_patroller=false killed_primary=false shown=false
 while (( $(date +%s) - t0 < seconds )); do
   sleep 1
   elapsed=$(( $(date +%s) - t0 ))
+  if ! $shown && (( elapsed >= seconds / 4 )); then console "assignments; map"; shown=true; fi
   if ! $killed_patroller && (( elapsed >= seconds / 3 )); then
     say "fault: kill -9 patroller-2's bridge"; kill -9 "${bridge_pid[patroller-2]}"; killed_patroller=true
   fi
@@ -92,3 +99,4 @@ while (( $(date +%s) - t0 < seconds )); do
 done
 last=$(tail -n 1 "$dir/sim.out")
 say "end: $(grep -o '"id":"ied-[0-9]*","kind":"ied","state":"[a-z_]*"' <<< "$last" | sed 's/"id":"\([^"]*\)","kind":"ied","state":"\([^"]*\)"/\1 \2/' | paste -sd, -)"
+console "assignments; goals"
