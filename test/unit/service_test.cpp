@@ -174,13 +174,11 @@ TEST(ReorgService, BackupHoldsThePrimarysStateAndTakesOverWithoutLosingAnything)
     EXPECT_FALSE(ob->primary);
   }
   EXPECT_EQ(encode(b.svc.log().control().state()), encode(a.svc.log().control().state()));
-  // a dies. b waits the grace period, then takes over in epoch 2 and republishes everything.
+  // a dies (its liveliness is lost): b takes over at once (takeover_ms 0) and publishes everything.
   ReplicaView dead = a.svc.status();
   dead.alive = false;
   ServiceStep sb = with_agents(2000, agents);
   sb.peers = {dead};
-  ASSERT_TRUE(b.svc.step(sb));
-  sb.now_ms = 3000;
   auto took = b.svc.step(sb);
   ASSERT_TRUE(took);
   EXPECT_TRUE(took->took_over);
@@ -379,6 +377,47 @@ TEST(ReorgService, BackupsStillWaitingForASnapshotTakeOverWhenThePrimaryDiesFirs
   }
   EXPECT_TRUE(p.b.svc.primary());
   EXPECT_FALSE(c.svc.primary());
+}
+
+TEST(ReorgService, AfterLosingALivePrimaryABackupWaitsTakeoverMsNotTheGracePeriod) {
+  Replica b{"b", 5};
+  ServiceConfig slow{"c", 3, 1000, 2000, 300};
+  MemoryJournal cj;
+  ReorgService c{slow, org(), [] {
+                   ReplicaLog log{ControlComponent{org()}};
+                   EXPECT_TRUE(log.start());
+                   return log;
+                 }(), cj, 0};
+  ReplicaView primary{"a", next_epoch(0, 10), true, 0, 10, true};
+  ServiceStep s = with_agents(0, {laptop()});
+  s.peers = {primary};
+  ASSERT_TRUE(b.svc.step(s));
+  ASSERT_TRUE(c.step(s));
+  primary.alive = false;
+  s.peers = {primary};
+  s.now_ms = 100;
+  auto ob = b.svc.step(s);
+  ASSERT_TRUE(ob);
+  EXPECT_TRUE(ob->took_over) << "takeover_ms 0: at once";
+  auto oc = c.step(s);
+  ASSERT_TRUE(oc);
+  EXPECT_FALSE(oc->took_over) << "takeover_ms 300 has not passed";
+  s.now_ms = 400;
+  auto later = c.step(s);
+  ASSERT_TRUE(later);
+  EXPECT_TRUE(later->took_over);
+}
+
+TEST(ReorgService, AReplicaThatHasSeenNoPrimaryWaitsTheGracePeriod) {
+  Replica r{"a", 10};
+  auto early = r.svc.step(with_agents(0, {laptop()}));
+  ASSERT_TRUE(early);
+  auto before = r.svc.step(with_agents(999, {laptop()}));
+  ASSERT_TRUE(before);
+  EXPECT_FALSE(before->primary);
+  auto after = r.svc.step(with_agents(1000, {laptop()}));
+  ASSERT_TRUE(after);
+  EXPECT_TRUE(after->primary);
 }
 
 TEST(ReorgService, NothingIsAcknowledgedWhenTheJournalFails) {

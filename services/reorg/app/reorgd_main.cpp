@@ -23,7 +23,7 @@ extern "C" void on_signal(int) { g_stop.store(true); }
 int main(int argc, char** argv) {
   std::string org_path, team_path, replica_id, journal;
   std::int32_t strength = 10;
-  std::int64_t lease_ms = 500, grace_ms = 1000, sync_timeout_ms = 2000;
+  std::int64_t lease_ms = 500, grace_ms = 1000, sync_timeout_ms = 2000, takeover_ms = 0;
   std::uint32_t domain = 0;
   CLI::App app{"cadre-reorgd: one replica of the reorganization service (goal reasoning, organization model,\n"
                "reorganization, organizational reasoning) on Cyclone DDS. Its state lives in the journal."};
@@ -39,7 +39,10 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("--domain", domain, "DDS domain id (the Cyclone config comes from CYCLONEDDS_URI)")
       ->capture_default_str()->check(CLI::Range(0u, 232u));
-  app.add_option("--grace-ms", grace_ms, "take over as primary after this long without a live primary")
+  app.add_option("--grace-ms", grace_ms, "at start: take over as primary after this long without seeing one")
+      ->capture_default_str()->check(CLI::Range(std::int64_t{0}, std::int64_t{3600000}));
+  app.add_option("--takeover-ms", takeover_ms,
+                 "take over this long after the live primary's liveliness was lost (its lease is the evidence)")
       ->capture_default_str()->check(CLI::Range(std::int64_t{0}, std::int64_t{3600000}));
   app.add_option("--sync-timeout-ms", sync_timeout_ms,
                  "primary: acks wait for every live backup to have the input, at most this long per backup")
@@ -75,6 +78,7 @@ int main(int argc, char** argv) {
   config.lease_ms = lease_ms;
   config.grace_ms = grace_ms;
   config.sync_timeout_ms = sync_timeout_ms;
+  config.takeover_ms = takeover_ms;
   config.journal_path = journal;
   config.domain_id = domain;
 

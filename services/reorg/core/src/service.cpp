@@ -18,12 +18,18 @@ void ReorgService::elect(const ServiceStep& in, ServiceOutput& out) {
   const bool primary_visible = std::any_of(in.peers.begin(), in.peers.end(), [&](const ReplicaView& p) {
     return p.alive && p.primary && p.id != config_.replica_id;
   });
+  // Losing a primary that was alive is evidence enough (its lease expired): elect after
+  // takeover_ms. Never having seen one (a start, a restart) waits grace_ms, so that replicas
+  // starting together find each other before one of them takes over.
   if (primary_ || primary_visible) {
     no_primary_since_.reset();
+    saw_primary_ = primary_visible;
   } else if (!no_primary_since_) {
     no_primary_since_ = in.now_ms;
+    wait_ms_ = saw_primary_ ? config_.takeover_ms : config_.grace_ms;
+    saw_primary_ = false;
   }
-  const bool grace_elapsed = no_primary_since_ && in.now_ms - *no_primary_since_ >= config_.grace_ms;
+  const bool grace_elapsed = no_primary_since_ && in.now_ms - *no_primary_since_ >= wait_ms_;
   const ElectionDecision d = decide(status(), in.peers, grace_elapsed);
   if (d.what == ElectionDecision::What::kBecomePrimary) {
     primary_ = true;

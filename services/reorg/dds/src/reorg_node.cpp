@@ -125,7 +125,7 @@ Result<void> ReorgNode::Impl::recover_or_start() {
   journal = std::move(*j);
   auto loaded = journal->load();
   if (!loaded) return fail(loaded.error().code, "journal {}: {}", config.journal_path, loaded.error().message);
-  ServiceConfig sc{config.replica_id, config.strength, config.grace_ms, config.sync_timeout_ms};
+  ServiceConfig sc{config.replica_id, config.strength, config.grace_ms, config.sync_timeout_ms, config.takeover_ms};
   if (loaded->snapshot) {
     const std::uint64_t epoch = loaded->epoch;
     const std::size_t entries = loaded->entries.size();

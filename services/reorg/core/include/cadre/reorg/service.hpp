@@ -13,7 +13,8 @@
 // entries to the journal, then acknowledges them and publishes what changed. After taking over
 // it publishes everything under its new epoch.
 // Backup: replays the primary's entries (or installs its snapshot), journals them, and publishes
-// nothing but its status. Election: decide() in replica.hpp, after `grace_ms` without a primary.
+// nothing but its status. Election: decide() in replica.hpp, `takeover_ms` (0) after the
+// primary it saw alive lost its liveliness, or `grace_ms` after starting without seeing one.
 // Nothing is acknowledged before the journal has it (invariant 1 and 5), nor before every live
 // backup in step reports (ReplicaView::last_index) that it has journaled it too: the backup that
 // takes over has the longest log (decide()), so no acknowledged input is lost with the primary.
@@ -43,10 +44,11 @@ namespace cadre::reorg {
 struct ServiceConfig {
   std::string replica_id;
   std::int32_t strength = 0;
-  std::int64_t grace_ms = 1000;  // no primary for this long (or since start) -> elect
+  std::int64_t grace_ms = 1000;   // no primary seen since start for this long -> elect
   // An ack waits until every live backup has the entries it covers (so a take-over loses no
   // acknowledged input); a backup that has not caught up for this long stops holding acks back.
   std::int64_t sync_timeout_ms = 2000;
+  std::int64_t takeover_ms = 0;   // a live primary lost (its lease expired) this long ago -> elect
 };
 
 struct Ack {
@@ -108,6 +110,8 @@ class ReorgService {
   std::uint64_t epoch_ = 0;
   bool primary_ = false;
   std::optional<std::int64_t> no_primary_since_;
+  bool saw_primary_ = false;      // a live primary was visible until no_primary_since_
+  std::int64_t wait_ms_ = 0;      // grace_ms or takeover_ms, whichever applies
   std::map<GoalId, GoalState> published_goals_;
   std::map<GoalId, Assignment> published_assignments_;
   bool needs_snapshot_ = false;

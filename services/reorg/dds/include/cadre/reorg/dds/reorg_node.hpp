@@ -53,6 +53,7 @@ struct NodeConfig {
   std::int64_t lease_ms = 500;  // own liveliness lease and agents' expected lease
   std::int64_t grace_ms = 1000;
   std::int64_t sync_timeout_ms = 2000;  // a backup behind for this long stops holding acks back
+  std::int64_t takeover_ms = 0;         // a backup takes over this long after the primary's lease expired
   std::string journal_path{};
   std::uint32_t domain_id = 0;
   std::function<std::int64_t()> clock{};               // ms, monotonic; default steady_clock
