@@ -7,6 +7,8 @@
 //  2. A patroller's camera finds an object and it raises `identify`; the identification goal is
 //     started on a robot with a trace detector.
 //  3. kill -9 a patroller's bridge: its area is started on another patroller.
+//  4. A fault knob of the simulator, a black camera: the health model lowers the patroller's
+//     SuspiciousObjectDetection to 0 and the organization moves its areas.
 // Waits are bounded and read the bridges' logs; nothing asserts on timing. The lease is 1 s here
 // (not 500 ms) because this test runs eight processes on two cores next to other tests.
 #include <regex>
@@ -107,6 +109,23 @@ TEST_F(ReorgdSystemTest, TheIedTeamInSimulationDividesPatrolsIdentifiesAndReorga
     }
     return std::includes(moved.begin(), moved.end(), lost.begin(), lost.end());
   })) << "patroller-2's area was not taken over";
+
+  // 4. Black out patroller-3's camera in the simulator: its SuspiciousObjectDetection falls to 0,
+  //    the organization moves its areas to the last patroller with a working camera.
+  const std::set<std::uint64_t> dark = started(*bridges["patroller-3"], "Patroller");
+  auto stops = [&] {
+    const std::string t = bridges["patroller-3"]->stderr_text();
+    std::size_t n = 0;
+    for (auto at = t.find("stopped goal"); at != std::string::npos; at = t.find("stopped goal", at + 1)) ++n;
+    return n;
+  };
+  const std::size_t stops_before = stops();
+  sim.send("blackout patroller-3");
+  ASSERT_TRUE(wait_for([&] {
+    std::set<std::uint64_t> now = started(*bridges["patroller-1"], "Patroller");
+    return std::includes(now.begin(), now.end(), dark.begin(), dark.end()) &&
+           stops() > stops_before;
+  })) << "a blacked-out camera did not move patroller-3's areas";
 
   for (auto& [id, b] : bridges) {
     if (id == "patroller-2") continue;
