@@ -69,6 +69,11 @@ done
   < "$dir/laptop.in" > "$dir/laptop.out" 2> "$dir/laptop.err" & pids+=($!)
 
 until grep -q 'InteractWithUser' "$dir/laptop.out" 2>/dev/null; do sleep 0.2; done
+# The area divider counts the patrollers whose cameras work: wait (at most 20 s) until all do.
+for _ in $(seq 100); do
+  n=0; for p in 1 2 3; do grep -q 'SuspiciousObjectDetection=1.00' "$dir/patroller-$p.err" && n=$(( n + 1 )); done
+  (( n == 3 )) && break; sleep 0.2
+done
 goal=$(awk '/InteractWithUser/ {print $2; exit}' "$dir/laptop.out")
 say "operator: monitor the area (0,0)-(20,20)"
 echo "event monitor $goal area=0,0;20,0;20,20;0,20" > "$dir/laptop.in"

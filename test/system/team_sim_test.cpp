@@ -75,10 +75,15 @@ TEST_F(ReorgdSystemTest, TheIedTeamInSimulationDividesPatrolsIdentifiesAndReorga
   for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
   (void)reorgd;
 
-  // 1. Monitor: divided into one area per patroller, each patrols its own.
+  // 1. Monitor: divided into one area per patroller, each patrols its own. The divider counts the
+  //    patrollers whose cameras work, so first every patroller's camera must be seen healthy.
+  const std::vector<std::string> patrollers{"patroller-1", "patroller-2", "patroller-3"};
+  ASSERT_TRUE(wait_for([&] {
+    return std::all_of(patrollers.begin(), patrollers.end(),
+                       [&](const std::string& p) { return logged(*bridges[p], "SuspiciousObjectDetection=1.00"); });
+  })) << "the patrollers' cameras did not come up";
   ASSERT_TRUE(wait_for([&] { return the_one(laptop.held_of("InteractWithUser")) != 0; }));
   laptop.send(fmt::format("event monitor {} area=0,0;20,0;20,20;0,20", the_one(laptop.held_of("InteractWithUser"))));
-  const std::vector<std::string> patrollers{"patroller-1", "patroller-2", "patroller-3"};
   ASSERT_TRUE(wait_for([&] {
     return logged(*bridges["defuser-1"], "achieved goal") &&
            std::all_of(patrollers.begin(), patrollers.end(),

@@ -320,7 +320,12 @@ Result<void> Bridge::Impl::step(TimePoint now) {
 
   if (auto changed = health->update(readings(now))) {
     possesses.clear();
-    for (const auto& [c, v] : *changed) possesses[c.value()] = v;
+    std::string text;
+    for (const auto& [c, v] : *changed) {
+      possesses[c.value()] = v;
+      text += fmt::format(" {}={:.2f}", c.value(), v);
+    }
+    log("possesses" + text);
   }
   std::uint32_t status = wire::agent_status::kReady;
   if (base && base->state().estop) status |= wire::agent_status::kEstop;
