@@ -74,6 +74,7 @@ struct ReorgNode::Impl {
   std::optional<cd::Writer<cadre_LogEntry>> log_writer;
   std::optional<cd::Writer<cadre_Snapshot>> snapshots_writer;
   std::uint64_t owned_epoch = 0;  // the epoch the owned writers were created for (0: none)
+  bool owned_written = false;     // they have written (this replica was primary with them)
 
   std::unique_ptr<cd::LivelinessTracker> agents_liveness;
   std::unique_ptr<cd::LivelinessTracker> replicas_liveness;
@@ -575,10 +576,23 @@ Result<void> ReorgNode::iterate() {
     if (n.owned_epoch != out->epoch) {
       if (auto ok = n.open_owned(out->epoch); !ok) return ok;
     }
+    n.owned_written = true;
     if (auto ok = n.publish(*out); !ok) return ok;
-  } else if (n.owned_epoch != 0) {
-    n.close_owned();  // stepped down: the new primary's writers own everything
-    if (auto ok = n.forget_log(); !ok) return ok;
+  } else {
+    if (n.owned_written) {
+      n.close_owned();  // stepped down: the new primary's writers own everything
+      n.owned_written = false;
+      if (auto ok = n.forget_log(); !ok) return ok;
+    }
+    // A backup keeps (silent) writers ready with the strength of the epoch it would take over
+    // with, so that readers have discovered them before a take-over: the first samples then
+    // arrive at once instead of after a discovery round (measured: ~200 ms in 1 take-over of 5).
+    std::uint64_t seen = n.service->epoch();
+    for (const auto& [id, v] : n.peers) seen = std::max(seen, v.epoch);
+    const std::uint64_t predicted = next_epoch(seen, n.config.strength);
+    if (n.owned_epoch != predicted) {
+      if (auto ok = n.open_owned(predicted); !ok) return ok;
+    }
   }
   if (auto ok = n.maybe_snapshot(); !ok) return ok;
   if (auto ok = n.publish_status(false); !ok) return ok;

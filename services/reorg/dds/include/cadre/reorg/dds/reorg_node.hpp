@@ -16,8 +16,10 @@
 // log entries and snapshots, step the service with now_ms from the injected clock, publish
 // goals and assignments (write; a withdrawn assignment is disposed), acks, log entries and
 // snapshots (primary) and the own status, and assert the participant's liveliness every lease/5.
-// Ownership: the primary creates its goals, assignments, acks and snapshots writers when it takes
-// over, with ownership strength = its epoch, and a replica that steps down deletes them. So the
+// Ownership: goals, assignments, acks and snapshots are written through writers with ownership
+// strength = the primary's epoch. A backup keeps silent ones ready at the epoch it would take
+// over with (a writer that has not written an instance does not own it), so readers know them
+// before a take-over; a replica that steps down deletes the ones it wrote with. So the
 // newest primary owns every instance it writes at once (EXCLUSIVE ownership does not back-fill,
 // but a take-over writes everything), and a stale primary cannot hold ownership.
 // An agent is alive while it has a valid announced state and its writer's liveliness is held.
