@@ -48,7 +48,8 @@ TEST(RobotConfig, ShippedRobotsLoadAgainstTheIedOrganization) {
 
   auto d = *load_robot_config(kSrc + "/config/robots/defuser.yaml", &ied());
   ASSERT_TRUE(d.safe_zone);
-  EXPECT_EQ(d.safe_zone->center, Eigen::Vector2d(-5.0, -5.0));
+  EXPECT_EQ(d.safe_zone->center, Eigen::Vector2d(18.25, 1.75));  // config/worlds/ied-lab.yaml's safe zone
+  EXPECT_EQ(d.safe_zone->radius, 1.0);
   EXPECT_TRUE(d.defuser && d.identifier && d.area_divider);
   EXPECT_EQ(d.software.at(reorg::CapabilityId{"AreaDivisionAlgorithm"}), 1.0);
 }
