@@ -112,6 +112,7 @@ struct ReorgNode::Impl {
   Result<void> publish(const ServiceOutput& out);
   Result<void> forget_replicated_log();
   Result<void> forget_log();  // after stepping down: its entries are not the log any more
+  Result<void> unregister_oldest_log();
   Result<void> send_snapshot();
   // Every kSnapshotEvery entries the journal gets a snapshot, so that recovery stays short.
   static constexpr std::uint64_t kSnapshotEvery = 1000;
@@ -370,24 +371,24 @@ Result<void> ReorgNode::Impl::forget_replicated_log() {
   }
   while (!written_log.empty() &&
          (written_log.front() <= everyone || written_log.size() > kKeptLogInstances)) {
-    cd::OwnedSample<cadre_LogEntry> key{cadre_LogEntry_desc};
-    key->index = written_log.front();
-    key->source = dds_string_dup("");
-    key->input = dds_string_dup("");
-    if (auto ok = log_writer->unregister(*key); !ok) return ok;
-    written_log.pop_front();
+    if (auto ok = unregister_oldest_log(); !ok) return ok;
   }
+  return {};
+}
+
+Result<void> ReorgNode::Impl::unregister_oldest_log() {
+  cd::OwnedSample<cadre_LogEntry> key{cadre_LogEntry_desc};
+  key->index = written_log.front();
+  key->source = dds_string_dup("");  // only the key matters; nothing may be NULL
+  key->input = dds_string_dup("");
+  if (auto ok = log_writer->unregister(*key); !ok) return ok;
+  written_log.pop_front();
   return {};
 }
 
 Result<void> ReorgNode::Impl::forget_log() {
   while (!written_log.empty()) {
-    cd::OwnedSample<cadre_LogEntry> key{cadre_LogEntry_desc};
-    key->index = written_log.front();
-    key->source = dds_string_dup("");
-    key->input = dds_string_dup("");
-    if (auto ok = log_writer->unregister(*key); !ok) return ok;
-    written_log.pop_front();
+    if (auto ok = unregister_oldest_log(); !ok) return ok;
   }
   return {};
 }
