@@ -4,12 +4,13 @@
 # loopback DDS config. The operator asks to monitor the area; the team divides it, patrols,
 # identifies what the cameras find and carries IEDs to the safe zone. Part-way through a
 # patroller is killed (kill -9) and then the primary replica: the team reorganizes each time.
-# Prints one line per thing that happens. Usage: deploy/sim-team.sh [SECONDS] (default 90).
+# Prints one line per thing that happens; ends when an IED is in the safe zone or after SECONDS.
+# Usage: deploy/sim-team.sh [SECONDS] (default 180: the first IED is usually carried away in 2-3 min).
 # Needs a build (deploy/bootstrap.sh). Logs stay in $CADRE_SIM_DIR (default a new /tmp folder).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${CADRE_BUILD_DIR:-$here/build}
-seconds=${1:-90}
+seconds=${1:-180}
 dir=${CADRE_SIM_DIR:-$(mktemp -d /tmp/cadre-sim-team.XXXXXX)}
 mkdir -p "$dir"
 export CYCLONEDDS_URI="file://$here/config/cyclonedds/loopback.xml"

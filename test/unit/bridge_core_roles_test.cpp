@@ -361,7 +361,11 @@ TEST(AreaDivider, OneEqualAreaPerCapablePatroller) {
   ASSERT_TRUE(div.start(Params{{"area", Value{to_model(monitored)}}}, kT0).has_value());
   Perception per;
   per.team = {member("p1", true), member("p2", true), member("identifier", false), member("p3", true)};
-  Actions a = div.step(kT0, per);
+  // Nothing before team_wait_s (3 s): the team's announcements are still settling.
+  Actions early = div.step(kT0, per);
+  EXPECT_EQ(early.outcome, Outcome::kRunning);
+  EXPECT_TRUE(early.events.empty());
+  Actions a = div.step(kT0 + std::chrono::seconds{3}, per);
   EXPECT_EQ(a.outcome, Outcome::kAchieved);
   ASSERT_EQ(a.events.size(), 3u);
   double sum = 0.0;

@@ -392,6 +392,9 @@ Actions AreaDivider::step(TimePoint now, const Perception& perception) {
   if (params_.areas > 0) {
     count = static_cast<std::size_t>(params_.areas);
   } else {
+    // The team's announcements settle first (a patroller's Movement comes with its base's
+    // handshake): count the capable patrollers team_wait_s after the start, not at once.
+    if (seconds_between(since_, now) < params_.team_wait_s) return a;
     for (const auto& m : perception.team) {
       const bool capable = std::all_of(params_.patroller_requires.begin(), params_.patroller_requires.end(),
                                        [&](const std::string& c) {
@@ -400,10 +403,7 @@ Actions AreaDivider::step(TimePoint now, const Perception& perception) {
                                        });
       if (capable) ++count;
     }
-    if (count == 0) {
-      if (seconds_between(since_, now) < params_.team_wait_s) return a;
-      count = 1;
-    }
+    if (count == 0) count = 1;
   }
   const auto strips = divide_vertical(area_, count);
   for (std::size_t i = 0; i < strips.size(); ++i) {

@@ -118,7 +118,7 @@ struct DefuserParams {
 struct AreaDividerParams {
   double rate_hz = 1.0;
   int areas = 0;                     // 0: one per capable patroller in the team
-  double team_wait_s = 3.0;          // with no capable patroller known, wait this long, then make one area
+  double team_wait_s = 3.0;          // count the capable patrollers this long after the start (announcements settle); none: one area
   std::vector<std::string> patroller_requires{"Communication", "Movement", "SuspiciousObjectDetection"};
 };
 
