@@ -3,12 +3,12 @@
 # the paper's IED team through its two experiments with cadre-plan (section 5's lab run and
 # Figure 7's eleven-robot simulation), then the same team live in simulation (deploy/sim-team.sh:
 # cadre-sim, three cadre-reorgd replicas, five cadre-bridges; a patroller and then the primary
-# replica are killed on the way). Usage: deploy/demo.sh [--json] [SECONDS of live simulation, 180]
+# replica are killed on the way). Usage: deploy/demo.sh [--json] [SECONDS of live simulation, 300]
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 extra=()
 if [ "${1:-}" = "--json" ]; then extra=(--json); shift; fi
-seconds=${1:-180}
+seconds=${1:-300}
 "$here/deploy/bootstrap.sh" "$here/build" >&2
 plan="$here/build/services/reorg/app/cadre-plan"
 org="$here/config/organizations/ied.yaml"

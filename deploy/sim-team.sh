@@ -5,12 +5,14 @@
 # identifies what the cameras find and carries IEDs to the safe zone. Part-way through a
 # patroller is killed (kill -9) and then the primary replica: the team reorganizes each time.
 # Prints one line per thing that happens; ends when an IED is in the safe zone or after SECONDS.
-# Usage: deploy/sim-team.sh [SECONDS] (default 180: the first IED is usually carried away in 2-3 min).
+# Usage: deploy/sim-team.sh [SECONDS] (default 300). Measured (load average 5, 20:53): the first IED
+# found at 50-90 s, identified as an IED at 88 s, carried towards the safe zone from then on and
+# still on the way at 240 s: robots drive at 0.25-0.4 m/s across a 20 m area.
 # Needs a build (deploy/bootstrap.sh). Logs stay in $CADRE_SIM_DIR (default a new /tmp folder).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${CADRE_BUILD_DIR:-$here/build}
-seconds=${1:-180}
+seconds=${1:-300}
 dir=${CADRE_SIM_DIR:-$(mktemp -d /tmp/cadre-sim-team.XXXXXX)}
 mkdir -p "$dir"
 export CYCLONEDDS_URI="file://$here/config/cyclonedds/loopback.xml"
