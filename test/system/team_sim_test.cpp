@@ -140,4 +140,75 @@ TEST_F(ReorgdSystemTest, TheIedTeamInSimulationDividesPatrolsIdentifiesAndReorga
   EXPECT_EQ(sim.stop(SIGTERM), 0) << "cadre-sim did not exit cleanly";
 }
 
+// The whole chain of goals on a small world (test/system/data/dispose-world.yaml): monitor,
+// divide, patrol, identify, machine identification, defuse, and the IED carried into the safe
+// zone (cadre-sim reports it disposed), with three replicas.
+TEST_F(ReorgdSystemTest, AnIedIsFoundIdentifiedAndCarriedIntoTheSafeZoneThroughTheWholeChainOfGoals) {
+  const std::string src = CADRE_SOURCE_DIR;
+  const std::string org = src + "/config/organizations/ied.yaml";
+  const std::string run_dir = dir_ + "/sim";
+  const int base_port = 20000 + static_cast<int>(domain_) * 16 + 8;
+  Child& sim = spawn("cadre-sim", {CADRE_SIM, "--world", src + "/test/system/data/dispose-world.yaml", "--run-dir",
+                                   run_dir, "--base-port", std::to_string(base_port), "--status-ms", "500"});
+  ASSERT_TRUE(wait_for([&] {
+    return std::any_of(sim.lines().begin(), sim.lines().end(), [](const std::string& l) { return l.rfind("ready", 0) == 0; });
+  })) << "cadre-sim did not get ready";
+  for (const auto& [id, strength] : std::vector<std::pair<std::string, int>>{{"r1", 30}, {"r2", 20}, {"r3", 10}}) {
+    spawn(id, {CADRE_REORGD, "--org", org, "--replica-id", id, "--strength", std::to_string(strength), "--journal",
+               dir_ + "/" + id + ".db", "--domain", std::to_string(domain_), "--lease-ms", "1000", "--grace-ms", "500"});
+  }
+  struct Robot {
+    std::string id, config, start;
+    std::vector<std::string> devices;
+  };
+  const std::vector<Robot> robots{
+      {"patroller-1", src + "/config/robots/patroller.yaml", "1,1,1.5708", {"--camera", "sim:" + run_dir + "/patroller-1.camera"}},
+      {"identifier-1", src + "/config/robots/identifier.yaml", "3,1,1.5708",
+       {"--camera", "none", "--can", "sim:" + run_dir + "/identifier-1.can"}},
+      {"defuser-1", src + "/test/system/data/defuser-dispose.yaml", "4,1,1.5708", {"--can", "sim:" + run_dir + "/defuser-1.can"}},
+  };
+  std::map<std::string, Child*> bridges;
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    const Robot& r = robots[i];
+    std::vector<std::string> argv{CADRE_BRIDGE, "--robot", r.config, "--org", org, "--id", r.id, "--base",
+                                  "127.0.0.1:" + std::to_string(base_port + static_cast<int>(i)), "--start-pose", r.start,
+                                  "--state-file", dir_ + "/" + r.id + ".outbox.json", "--domain", std::to_string(domain_),
+                                  "--lease-ms", "1000"};
+    argv.insert(argv.end(), r.devices.begin(), r.devices.end());
+    bridges[r.id] = &spawn(r.id, argv);
+  }
+  Child& laptop = spawn("laptop", {CADRE_TEST_AGENT, "--id", "laptop", "--types", "Laptop", "--possesses",
+                                   "Communication=1,UserInterface=1,HumanIdentificationDisplay=1", "--domain",
+                                   std::to_string(domain_), "--lease-ms", "1000", "--resend-ms", "500"});
+  for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
+  ASSERT_TRUE(wait_for([&] { return logged(*bridges["patroller-1"], "SuspiciousObjectDetection=1.00"); }));
+  ASSERT_TRUE(wait_for([&] { return the_one(laptop.held_of("InteractWithUser")) != 0; }));
+  laptop.send(fmt::format("event monitor {} area=0,0;8,0;8,8;0,8", the_one(laptop.held_of("InteractWithUser"))));
+
+  // Each link of the chain, in order, each within a generous bound (robots drive at 0.25-0.4 m/s).
+  auto within = [&](std::chrono::seconds bound, const std::function<bool()>& done) {
+    const auto until = std::chrono::steady_clock::now() + bound;
+    while (std::chrono::steady_clock::now() < until) {
+      for (auto& c : children_) c->pump();
+      if (done()) return true;
+      std::this_thread::sleep_for(200ms);
+    }
+    return false;
+  };
+  auto anyone = [&](const std::string& needle) {
+    return std::any_of(bridges.begin(), bridges.end(), [&](const auto& b) { return logged(*b.second, needle); });
+  };
+  ASSERT_TRUE(within(30s, [&] { return !started(*bridges["patroller-1"], "Patroller").empty(); })) << "divide, patrol";
+  ASSERT_TRUE(within(90s, [&] { return logged(*bridges["patroller-1"], " identify on goal "); })) << "identify";
+  ASSERT_TRUE(within(30s, [&] { return anyone("(MachineIdentifier)"); })) << "machine identification";
+  ASSERT_TRUE(within(90s, [&] { return anyone(" defuse on goal "); })) << "defuse";
+  ASSERT_TRUE(within(30s, [&] { return !started(*bridges["defuser-1"], "Defuser").empty(); })) << "the Defuser role";
+  const bool disposed = within(150s, [&] {
+    return std::any_of(sim.lines().begin(), sim.lines().end(),
+                       [](const std::string& l) { return l.find("\"state\":\"disposed\"") != std::string::npos; });
+  });
+  EXPECT_TRUE(disposed) << "the IED did not reach the safe zone";
+  EXPECT_TRUE(within(30s, [&] { return logged(*bridges["defuser-1"], "achieved goal"); }));
+}
+
 }  // namespace

@@ -1,0 +1,22 @@
+# The defuser of config/robots/defuser.yaml with the safe zone of test/system/data/dispose-world.yaml.
+# 11-robot simulation Defuser 1 is also the Laptop (it divides the area): it has AreaDivisionAlgorithm.
+robot: defuser-1
+organization: ied
+agent_types: [Defuser, Laptop]
+description: Pioneer P3-AT with a gripper and a trace detector, carries IEDs to the safe zone
+devices:
+  base: {tcp: "127.0.0.1:8102"}
+  can: {interface: can0, trace_detector: 16, gripper: 17}
+software: {AreaDivisionAlgorithm: 1.0}
+roles:
+  Defuser:
+    rate_hz: 5
+    max_speed: 0.25                      # slow while carrying
+    grip_distance: 0.35
+    backoff_distance: 0.5
+    gripper_timeout_s: 8
+    grip_attempts: 2
+  MachineIdentifier: {rate_hz: 5, max_speed: 0.3}
+  AreaDivider: {rate_hz: 1, areas: 0, team_wait_s: 3}
+safe_zone: {center: [6.75, 1.25], radius: 0.6}   # test/system/data/dispose-world.yaml's safe zone
+state_file: defuser-dispose.outbox.json
