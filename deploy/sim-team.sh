@@ -105,6 +105,17 @@ while (( $(date +%s) - t0 < seconds )); do
   fi
   if grep -q '"state":"disposed"' <(tail -n 1 "$dir/sim.out"); then say "an IED is in the safe zone"; break; fi
 done
+# What each bridge costs: CPU time over its life, and its resident memory now.
+hz=$(getconf CLK_TCK)
+for id in "${!bridge_pid[@]}"; do
+  pid=${bridge_pid[$id]}
+  [ -r "/proc/$pid/stat" ] || continue
+  read -r -a st < <(sed 's/^.*) //' "/proc/$pid/stat")
+  cpu=$(( (st[11] + st[12]) * 1000 / hz ))
+  life=$(( ( $(cut -d' ' -f1 /proc/uptime | tr -d .) * 10 ) - st[19] * 1000 / hz ))
+  rss=$(awk '/VmRSS/ {print $2}' "/proc/$pid/status")
+  say "cost: $id CPU $(( cpu * 100 / (life > 0 ? life : 1) ))% of a core over $(( life / 1000 )) s, RSS $(( rss / 1024 )) MB"
+done
 last=$(tail -n 1 "$dir/sim.out")
 say "end: $(grep -o '"id":"ied-[0-9]*","kind":"ied","state":"[a-z_]*"' <<< "$last" | sed 's/"id":"\([^"]*\)","kind":"ied","state":"\([^"]*\)"/\1 \2/' | paste -sd, -)"
 console "assignments; goals"
