@@ -293,7 +293,7 @@ Result<void> Bridge::Impl::step(TimePoint now) {
     if (auto ok = outbox->acknowledge(*u->acked); !ok) log(fmt::format("outbox: {}", ok.error().message));
     if (auto ok = link->forget_through(*u->acked); !ok) log(fmt::format("events: {}", ok.error().message));
   }
-  if (u->held != held || u->held_changed) {
+  if (u->held != held) {
     std::vector<bridge::RoleAssignment> as;
     for (const auto& [g, h] : u->held) {
       as.push_back({reorg::GoalId{g}, reorg::RoleId{h.role}, reorg::GoalClassId{h.goal_class}, h.params});
