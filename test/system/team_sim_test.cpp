@@ -11,7 +11,6 @@
 //     SuspiciousObjectDetection to 0 and the organization moves its areas.
 // Waits are bounded and read the bridges' logs; nothing asserts on timing. The lease is 1 s here
 // (not 500 ms) because this test runs eight processes on two cores next to other tests.
-#include <regex>
 
 #include <fmt/format.h>
 
@@ -26,9 +25,13 @@ using namespace cadre::system_test;
 std::set<std::uint64_t> started(const Child& bridge, const std::string& role) {
   std::set<std::uint64_t> out;
   const std::string text = bridge.stderr_text();
-  const std::regex re{"started goal ([0-9]+) \\(" + role + "\\)"};
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator(); ++it) {
-    out.insert(std::stoull((*it)[1]));
+  const std::string head = "started goal ";
+  const std::string tail = " (" + role + ")";
+  for (auto at = text.find(head); at != std::string::npos; at = text.find(head, at + 1)) {
+    const auto digits = at + head.size();
+    const auto end = text.find_first_not_of("0123456789", digits);
+    if (end == std::string::npos || end == digits || text.compare(end, tail.size(), tail) != 0) continue;
+    out.insert(std::stoull(text.substr(digits, end - digits)));
   }
   return out;
 }
