@@ -1,9 +1,12 @@
 // reorg_bench: the reorganizer on an IED-like organization (the paper's demonstration scaled
-// up). Not a pass/fail test; services/reorg/README.md keeps the measured table.
+// up), and the GMoDS goal tree under many PatrolArea goals. Not a pass/fail test;
+// services/reorg/README.md keeps the measured table.
 //
 //   taskset -c 0 build/test/bench/reorg_bench --benchmark_repetitions=7 --benchmark_report_aggregates_only=true
+//   taskset -c 0 build/test/bench/reorg_bench --benchmark_filter=GoalTree
 //
-// Each case builds its problem once, outside the timed loop; the loop times reorganize() only.
+// Each case builds its problem once, outside the timed loop; the loop times reorganize() only
+// (BM_GoalTree*: one GoalTree operation).
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -18,6 +21,7 @@
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
 
+#include "cadre/reorg/goal_tree.hpp"
 #include "cadre/reorg/reorganizer.hpp"
 
 namespace cadre::reorg {
@@ -265,6 +269,162 @@ BENCHMARK(BM_FullOneRoleMip)
     ->Args({10, 50})
     ->Args({30, 200})
     ->Unit(benchmark::kMillisecond);
+
+// --- the goal tree: config/organizations/ied.yaml's goal model, built in code ----------------
+
+GoalModel ied_goal_model() {
+  auto cls = [](const char* id, std::vector<std::pair<const char*, ParamType>> params,
+                std::vector<const char*> children = {}) {
+    GoalClass g;
+    g.id = GoalClassId{id};
+    for (const auto& [name, type] : params) g.params.push_back(ParamSpec{name, type, {}});
+    for (const char* c : children) g.children.emplace_back(c);
+    return g;
+  };
+  auto event = [](const char* id, std::vector<std::pair<const char*, ParamType>> params) {
+    EventClass e;
+    e.id = EventClassId{id};
+    for (const auto& [name, type] : params) e.params.push_back(ParamSpec{name, type, {}});
+    return e;
+  };
+  auto trigger = [](const char* from, const char* to, const char* on) {
+    return Trigger{GoalClassId{from}, GoalClassId{to}, EventClassId{on}, false, {}};
+  };
+  const std::vector<std::pair<const char*, ParamType>> object{{"object", ParamType::kString},
+                                                              {"position", ParamType::kPoint}};
+  GoalModel m;
+  m.root = GoalClassId{"MonitorIEDs"};
+  m.goals = {cls("MonitorIEDs", {}, {"InteractWithUser", "MonitorArea", "IdentifyObject", "DefuseIED"}),
+             cls("InteractWithUser", {}),
+             cls("MonitorArea", {{"area", ParamType::kPolygon}}, {"DivideArea", "PatrolArea"}),
+             cls("DivideArea", {{"area", ParamType::kPolygon}}),
+             cls("PatrolArea", {{"area_id", ParamType::kString}, {"area", ParamType::kPolygon}}),
+             cls("IdentifyObject", object, {"MachineIdentification", "HumanIdentification"}),
+             cls("MachineIdentification", object),
+             cls("HumanIdentification", object),
+             cls("DefuseIED", object)};
+  m.events = {event("monitor", {{"area", ParamType::kPolygon}}),
+              event("patrol", {{"area_id", ParamType::kString}, {"area", ParamType::kPolygon}}),
+              event("identify", object), event("uncertain", object), event("defuse", object)};
+  m.triggers = {trigger("InteractWithUser", "MonitorArea", "monitor"),
+                trigger("DivideArea", "PatrolArea", "patrol"),
+                trigger("PatrolArea", "IdentifyObject", "identify"),
+                trigger("MachineIdentification", "HumanIdentification", "uncertain"),
+                trigger("MachineIdentification", "DefuseIED", "defuse"),
+                trigger("HumanIdentification", "DefuseIED", "defuse")};
+  m.link();
+  if (has_errors(validate(m))) throw std::runtime_error("ied_goal_model: invalid");
+  return m;
+}
+
+Polygon strip(std::int64_t i) {
+  const double x = static_cast<double>(i);
+  return {{x, 0}, {x + 1, 0}, {x + 1, 100}, {x, 100}};
+}
+
+// The tree after initial_trigger, `monitor` and `patrols` patrol events (strip-0 .. strip-(n-1)),
+// every goal Active: MonitorIEDs 1, InteractWithUser 2, MonitorArea 3, DivideArea 4, PatrolArea
+// 5... Restored from a snapshot (building it with events would take hours on an O(n) tree),
+// then one untimed event so that the first timed one is like any other.
+GoalTree patrol_tree(const GoalModel& m, std::int64_t patrols) {
+  const Polygon area{{0, 0}, {1e6, 0}, {1e6, 100}, {0, 100}};
+  std::vector<GoalInstance> snap;
+  auto add = [&](const char* cls, Params params, std::optional<std::uint64_t> parent) {
+    const GoalId id{snap.size() + 1};
+    snap.push_back(GoalInstance{id, GoalClassId{cls}, std::move(params),
+                                parent ? std::optional<GoalId>{GoalId{*parent}} : std::nullopt, {},
+                                GoalState::kActive});
+    if (parent) snap[*parent - 1].children.push_back(id);
+  };
+  add("MonitorIEDs", {}, std::nullopt);
+  add("InteractWithUser", {}, 1);
+  add("MonitorArea", {{"area", area}}, 1);
+  add("DivideArea", {{"area", area}}, 3);
+  for (std::int64_t i = 0; i < patrols; ++i) {
+    add("PatrolArea", {{"area_id", fmt::format("strip-{}", i)}, {"area", strip(i)}}, 3);
+  }
+  const GoalId next{snap.size() + 1};
+  auto tree = GoalTree::restore(m, std::move(snap), next);
+  if (!tree) throw std::runtime_error(tree.error().message);
+  auto warm = tree->occurred(
+      {EventClassId{"patrol"}, {{"area_id", std::string{"warm-up"}}, {"area", strip(-1)}}, GoalId{4}});
+  if (!warm || warm->created.size() != 1) throw std::runtime_error("patrol_tree: warm-up event failed");
+  return std::move(*tree);
+}
+
+// occurred(patrol) with a new area id: one new PatrolArea under a MonitorArea that already has
+// N. The tree grows by one goal per iteration, so the iteration count is fixed at N/100 (at
+// least 100): N grows by at most 10%.
+void BM_GoalTreePatrolEvent(benchmark::State& state) {
+  static const GoalModel model = ied_goal_model();
+  const std::int64_t n = state.range(0);
+  GoalTree tree = patrol_tree(model, n);
+  std::int64_t next = n;
+  for (auto _ : state) {
+    auto r = tree.occurred({EventClassId{"patrol"},
+                            {{"area_id", fmt::format("strip-{}", next)}, {"area", strip(next)}}, GoalId{4}});
+    ++next;
+    if (!r || r->added.size() != 1) {
+      state.SkipWithError("patrol event did not add one goal");
+      return;
+    }
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["goals"] = static_cast<double>(tree.instances().size());
+}
+BENCHMARK(BM_GoalTreePatrolEvent)
+    ->ArgName("patrols")->Arg(1000)->Iterations(100)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GoalTreePatrolEvent)
+    ->ArgName("patrols")->Arg(10000)->Iterations(100)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GoalTreePatrolEvent)
+    ->ArgName("patrols")->Arg(100000)->Iterations(1000)->Unit(benchmark::kMicrosecond);
+
+// occurred(patrol) repeating a live area: the duplicate check finds it and nothing is created.
+// The tree does not change, so the iteration count is free.
+void BM_GoalTreeDuplicatePatrolEvent(benchmark::State& state) {
+  static const GoalModel model = ied_goal_model();
+  const std::int64_t n = state.range(0);
+  GoalTree tree = patrol_tree(model, n);
+  std::int64_t i = 0;
+  for (auto _ : state) {
+    const std::int64_t k = (i++ * 7919) % n;
+    auto r = tree.occurred(
+        {EventClassId{"patrol"}, {{"area_id", fmt::format("strip-{}", k)}, {"area", strip(k)}}, GoalId{4}});
+    if (!r || !r->empty()) {
+      state.SkipWithError("duplicate patrol event changed the tree");
+      return;
+    }
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_GoalTreeDuplicatePatrolEvent)
+    ->ArgName("patrols")
+    ->Arg(1000)
+    ->Arg(10000)
+    ->Arg(100000)
+    ->Unit(benchmark::kMicrosecond);
+
+// achieved(PatrolArea): one of N live patrols is done. Iterations: at most N/10 of them.
+void BM_GoalTreeAchievePatrol(benchmark::State& state) {
+  static const GoalModel model = ied_goal_model();
+  const std::int64_t n = state.range(0);
+  GoalTree tree = patrol_tree(model, n);
+  std::uint64_t next = 5;  // the first PatrolArea
+  for (auto _ : state) {
+    auto r = tree.achieved(GoalId{next++});
+    if (!r || r->removed.size() != 1) {
+      state.SkipWithError("achieved did not remove one goal");
+      return;
+    }
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_GoalTreeAchievePatrol)
+    ->ArgName("patrols")->Arg(1000)->Iterations(100)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GoalTreeAchievePatrol)
+    ->ArgName("patrols")->Arg(10000)->Iterations(100)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GoalTreeAchievePatrol)
+    ->ArgName("patrols")->Arg(100000)->Iterations(1000)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace cadre::reorg

@@ -30,13 +30,40 @@
 //    whose parameters match the event's on the names they share, with its live descendants.
 //
 // Determinism: ids are issued in creation order; every list is in id order. Same model and same
-// calls give the same tree, ids and changes. Complexity: occurred() is O(n) in live instances.
+// calls give the same tree, ids and changes.
+//
+// Settling: after each operation, until a pass changes nothing, every instance is looked at in
+// id order (a pass): (1) an Active parent follows its children; (2) a Triggered instance is
+// obviated when its parent is final, fails when a `before` instance in its precedence scope
+// failed, and becomes Active when its parent is Active (or it is the root) and no `before`
+// instance in its scope is Triggered or Active. The result is exactly that of these whole-tree
+// passes, but it is computed with a worklist: only the instances whose inputs changed are looked
+// at, in the same passes and the same order (an instance whose inputs did not change would not
+// change either). A change wakes the instance itself, its parent, its Triggered children and
+// the Triggered instances that a precedence holds in the same scope.
+//
+// Complexity, for n instances, tree depth d, T triggers, P precedences and C goal classes, the
+// log n of the ordered indexes left out: an operation costs O(T + C) plus O(d * P + C) for each
+// instance it creates, changes or wakes, plus the children of each instance that changes state
+// and the descendants of each instance that ends (they are obviated or removed), plus, for a
+// negative trigger, the live instances of its class. Nothing scans the tree: the duplicate check
+// is a hash lookup, a parent's rule reads counts of its children's states, precedence reads a
+// count per (precedence, scope instance); so an event that adds a PatrolArea beside N others
+// costs O(log N). in_state() and active_leaves() are O(size of the result). restore() is
+// O(n * (log n + d * P)); the first operation after it looks at every live instance once (a
+// snapshot need not be settled, and the whole-tree passes would settle it).
 // Thread-safety: none; one owner steps it.
 #pragma once
 
+#include <array>
+#include <cstddef>
+#include <cstdint>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
+#include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "cadre/common/error.hpp"
@@ -72,7 +99,12 @@ struct ActiveChanges {
   std::vector<GoalId> added;    // became Active, in id order
   std::vector<GoalId> removed;  // left Active (achieved, failed, obviated or removed), in id order
   std::vector<GoalId> created;  // new instances (Triggered or straight to Active), in id order
-  [[nodiscard]] bool empty() const { return added.empty() && removed.empty() && created.empty(); }
+  // Every instance created or whose state changed (to any state), in id order: a superset of
+  // the three lists above.
+  std::vector<GoalId> changed;
+  [[nodiscard]] bool empty() const {
+    return added.empty() && removed.empty() && created.empty() && changed.empty();
+  }
 };
 
 class GoalTree {
@@ -97,7 +129,9 @@ class GoalTree {
   [[nodiscard]] const GoalModel& model() const { return model_; }
   [[nodiscard]] bool started() const { return started_; }
 
-  // Rebuilds a tree from a snapshot (a journal or a peer replica). Checks structural consistency.
+  // Rebuilds a tree from a snapshot (a journal or a peer replica). Checks structural consistency:
+  // ids in [1, next_id) and unique, known classes, parents known, every parent's children list
+  // names exactly the instances whose parent it is (once each), and no cycle.
   [[nodiscard]] static Result<GoalTree> restore(const GoalModel& model,
                                                 std::vector<GoalInstance> instances, GoalId next_id);
   [[nodiscard]] GoalId next_id() const { return GoalId{next_id_}; }
@@ -109,16 +143,40 @@ class GoalTree {
   void set_state(GoalId id, GoalState s, Pending& p);
   void finish_subtree(GoalId id, GoalState s, Pending& p);  // live descendants -> s
   void settle(Pending& p);  // propagate achievement/failure and activate unblocked goals
+  void evaluate(GoalId id, Pending& p);  // rules 1 and 2 of one settle pass on one instance
+  void wake_dependents(const GoalInstance& g, Pending& p);  // g was created or changed state
+  void index(const GoalInstance& g, bool add);  // adds g (in its current state) to the indexes or removes it
   [[nodiscard]] bool blocked_by_precedence(const GoalInstance& g, bool* failed_dependency) const;
+  [[nodiscard]] bool is_duplicate(GoalId parent, const GoalClassId& cls, const Params& params) const;
   [[nodiscard]] std::optional<GoalId> scope_instance(const GoalInstance& g, const GoalClassId& lca) const;
   [[nodiscard]] GoalClassId lowest_common_ancestor(const GoalClassId& a, const GoalClassId& b) const;
-  [[nodiscard]] bool is_descendant(GoalId maybe_descendant, GoalId ancestor) const;
   ActiveChanges finish(Pending& p);
 
   const GoalModel& model_;
   std::map<GoalId, GoalInstance> instances_;
   std::uint64_t next_id_ = 1;
   bool started_ = false;
+  bool unsettled_ = false;  // restored: the next settle() starts from every live instance
+
+  // Indexes over instances_ (ids and counts only, so a copy of the tree stays valid). Kept by
+  // index(), called from create() and set_state(); rebuilt by restore().
+  std::array<std::set<GoalId>, 6> by_state_;  // indexed by GoalState
+  std::set<GoalId> active_leaves_;
+  std::map<GoalClassId, std::set<GoalId>> live_by_class_;  // Triggered or Active
+  // Triggered or Active instances that have a parent, by a hash of (parent, class, params).
+  std::unordered_multimap<std::size_t, GoalId> live_by_key_;
+  // For each instance with children: how many children it has in each GoalState.
+  std::unordered_map<std::uint64_t, std::array<std::size_t, 6>> child_states_;
+  // For precedence i (model_.precedences[i]) and an instance s of its lowest common ancestor
+  // class: the `before` instances strictly under s that are live (Triggered or Active) or
+  // Failed, and the Triggered `after` instances whose scope is s.
+  struct PrecedenceScope {
+    std::size_t live = 0;
+    std::size_t failed = 0;
+    std::set<GoalId> waiting;
+  };
+  std::vector<GoalClassId> precedence_lca_;  // per precedence
+  std::map<std::pair<std::size_t, GoalId>, PrecedenceScope> precedence_scopes_;
 };
 
 }  // namespace cadre::reorg
