@@ -102,6 +102,56 @@ TEST_F(Control, LostAgentsGoalsAreReassignedAndOthersStay) {
   EXPECT_EQ(r->notices[0].on, "agent_lost");
 }
 
+TEST_F(Control, ABatchChangesTheTreeAtOnceButReorganizesOnceAtFlush) {
+  ASSERT_TRUE(cc_.apply(AppEvent{EventClassId{"monitor"}, {{"zone", std::string{"z"}}}, leaf("Interact")}));
+  const std::vector<Assignment> before = cc_.assignments();
+  const GoalId divide = leaf("Divide");
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_TRUE(cc_.defer(AppEvent{EventClassId{"patrol"}, {{"area_id", std::to_string(i)}}, divide}));
+  }
+  // A bad input in the batch is rejected alone, as by apply().
+  auto bad = cc_.defer(AgentLost{AgentId{"ghost"}});
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("unknown agent 'ghost'"), std::string::npos);
+  EXPECT_TRUE(cc_.has_deferred());
+  EXPECT_EQ(cc_.goals().active_leaves().size(), before.size() + 4);  // the tree has them now
+  EXPECT_EQ(cc_.assignments(), before);                              // the organization not yet
+  StepReport r = cc_.flush();
+  EXPECT_FALSE(cc_.has_deferred());
+  EXPECT_TRUE(r.reorganized);
+  EXPECT_EQ(r.goals.added.size(), 4u);
+  EXPECT_EQ(r.added.size(), 4u);
+  EXPECT_TRUE(cc_.unassignable().empty());
+  std::map<std::string, int> load;
+  for (const auto& a : cc_.assignments()) ++load[a.agent.value()];
+  EXPECT_EQ(load["r1"], 2);
+  EXPECT_EQ(load["r2"], 2);
+  // Nothing deferred: flush reports nothing and changes nothing.
+  const std::vector<Assignment> after = cc_.assignments();
+  StepReport none = cc_.flush();
+  EXPECT_FALSE(none.reorganized);
+  EXPECT_TRUE(none.goals.empty());
+  EXPECT_EQ(cc_.assignments(), after);
+}
+
+TEST_F(Control, ABatchThatLosesAnAgentAndAddsGoalsPlacesEverythingOnTheSurvivors) {
+  patrols(2);
+  const GoalId divide = leaf("Divide");
+  ASSERT_TRUE(cc_.defer(AppEvent{EventClassId{"patrol"}, {{"area_id", std::string{"x"}}}, divide}));
+  ASSERT_TRUE(cc_.defer(AgentLost{AgentId{"r1"}}));
+  StepReport r = cc_.flush();
+  EXPECT_TRUE(r.reorganized);
+  ASSERT_FALSE(r.notices.empty());
+  EXPECT_EQ(r.notices[0].on, "agent_lost");
+  int on_r2 = 0;
+  for (const auto& a : cc_.assignments()) {
+    EXPECT_NE(a.agent.value(), "r1");
+    if (a.agent.value() == "r2") ++on_r2;
+  }
+  EXPECT_EQ(on_r2, 3);
+  EXPECT_TRUE(cc_.unassignable().empty());
+}
+
 TEST_F(Control, GoalNobodyCanPursueIsReportedAndEscalatedNotDropped) {
   patrols(1);
   ASSERT_TRUE(cc_.apply(AgentLost{AgentId{"r1"}}));

@@ -244,7 +244,7 @@ TEST(WireMapping, LogEntriesOfSeveralInputsRoundTrip) {
   };
   std::uint64_t index = 0;
   for (const Input& in : inputs) {
-    const LogEntry e{++index, 3, Envelope{"bridge/r1", index + 10, in}};
+    const LogEntry e{++index, 3, Envelope{"bridge/r1", index + 10, in}, index % 2 == 0};
     auto back = from_wire(*to_wire(e));
     ASSERT_TRUE(back) << back.error().message;
     EXPECT_EQ(back->index, e.index);
@@ -252,6 +252,7 @@ TEST(WireMapping, LogEntriesOfSeveralInputsRoundTrip) {
     EXPECT_EQ(back->envelope.source, "bridge/r1");
     EXPECT_EQ(back->envelope.seq, e.envelope.seq);
     EXPECT_EQ(encode(back->envelope.input), encode(in));
+    EXPECT_EQ(back->closes_batch, e.closes_batch);
   }
 }
 

@@ -62,6 +62,29 @@ TEST(SqliteJournal, ReopenedJournalRecoversTheSameStateAndWatermarks) {
   EXPECT_EQ(back->last_index(), log.last_index());
 }
 
+TEST(SqliteJournal, RecoveryReasonsAboutABatchTheJournalEndsIn) {
+  const std::string path = temp_db("open-batch");
+  ReplicaLog log = started();
+  {
+    auto j = SqliteJournal::open(path);
+    ASSERT_TRUE(j) << j.error().message;
+    ASSERT_TRUE((*j)->save_snapshot(log.snapshot(), 1));
+    log.open_batch();
+    run_some(log, **j, 1, 3);  // journaled, then the replica stops before closing the batch
+  }
+  (void)log.close_batch();    // what the replica would have done (and what a new primary does)
+  auto j = SqliteJournal::open(path);
+  ASSERT_TRUE(j);
+  auto recovered = (*j)->load();
+  ASSERT_TRUE(recovered) << recovered.error().message;
+  ASSERT_EQ(recovered->entries.size(), 3u);
+  EXPECT_FALSE(recovered->entries.back().closes_batch);
+  auto back = recover(org(), std::move(*recovered));
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_FALSE(back->batch_open());
+  EXPECT_EQ(encode(back->control().state()), encode(log.control().state()));
+}
+
 TEST(SqliteJournal, WhatAnAppendReturnedSurvivesKillNine) {
   const std::string path = temp_db("kill9");
   const pid_t child = ::fork();

@@ -90,6 +90,59 @@ TEST(ReplicaReplay, BackupReplayingThePrimarysEntriesHoldsTheSameState) {
   EXPECT_EQ(backup.last_index(), primary.last_index());
 }
 
+TEST(ReplicaReplay, ABackupFlushesWhereThePrimaryClosedItsBatch) {
+  ReplicaLog primary = started();
+  ReplicaLog backup = started();
+  primary.open_batch();
+  std::vector<LogEntry> entries;
+  for (std::uint64_t i = 1; i <= 4; ++i) {
+    auto r = primary.submit(go("bridge/r1", i, static_cast<std::int64_t>(i)), 1);
+    entries.insert(entries.end(), r.logged.begin(), r.logged.end());
+  }
+  EXPECT_TRUE(primary.batch_open());
+  const StepReport closed = primary.close_batch();
+  EXPECT_TRUE(closed.reorganized);
+  EXPECT_FALSE(primary.batch_open());
+  ASSERT_EQ(entries.size(), 4u);
+  for (std::size_t i = 0; i + 1 < entries.size(); ++i) EXPECT_FALSE(entries[i].closes_batch) << i;
+  EXPECT_TRUE(primary.entries_after(0).back().closes_batch);  // the kept tail has the boundary
+  entries.back().closes_batch = true;                          // as the service sends it
+
+  const auto assigned_before = backup.control().assignments();
+  for (std::size_t i = 0; i + 1 < entries.size(); ++i) ASSERT_TRUE(backup.replay(entries[i]));
+  EXPECT_TRUE(backup.batch_open());
+  EXPECT_EQ(backup.control().assignments(), assigned_before);  // nothing reasoned about mid-batch
+  auto last = backup.replay(entries.back());
+  ASSERT_TRUE(last);
+  EXPECT_TRUE(last->reorganized);
+  EXPECT_FALSE(backup.batch_open());
+  EXPECT_EQ(encode(backup.control().state()), encode(primary.control().state()));
+}
+
+TEST(ReplicaReplay, ABatchLeftOpenEndsBeforeTheNextEpochsFirstEntry) {
+  // A primary of epoch 1 died after sending part of a batch; its successor (epoch 2) closed it
+  // when it took over. A replica replaying both (e.g. from its journal) flushes at the same point.
+  ReplicaLog old_primary = started();
+  old_primary.open_batch();
+  std::vector<LogEntry> entries;
+  for (std::uint64_t i = 1; i <= 2; ++i) {
+    auto r = old_primary.submit(go("s", i, static_cast<std::int64_t>(i)), 1);
+    entries.insert(entries.end(), r.logged.begin(), r.logged.end());
+  }
+  ReplicaLog successor = started();
+  for (const auto& e : entries) ASSERT_TRUE(successor.replay(e));
+  ASSERT_TRUE(successor.batch_open());
+  EXPECT_TRUE(successor.close_batch().reorganized);  // what a new primary does first
+  auto next = successor.submit(go("s", 3, 3), 2);
+  ASSERT_EQ(next.logged.size(), 1u);
+  entries.push_back(next.logged[0]);
+
+  ReplicaLog replayer = started();
+  for (const auto& e : entries) ASSERT_TRUE(replayer.replay(e));
+  EXPECT_FALSE(replayer.batch_open());
+  EXPECT_EQ(encode(replayer.control().state()), encode(successor.control().state()));
+}
+
 TEST(ReplicaReplay, OutOfOrderOrRepeatedEntryIsRefused) {
   ReplicaLog primary = started();
   ReplicaLog backup = started();

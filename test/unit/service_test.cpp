@@ -138,6 +138,48 @@ TEST(ReorgService, BadInputIsRejectedWithALoggedReasonAndChangesNothingElse) {
   EXPECT_EQ(after.dump(), before);
 }
 
+TEST(ReorgService, OneStepIsOneBatchAndItsLastEntryClosesItForTheBackups) {
+  Replica a{"a", 10};
+  Replica b{"b", 5};
+  auto agents = std::vector<Agent>{laptop(), robot("r1"), robot("r2")};
+  boot(a, agents);
+  boot(b, agents);
+  ServiceStep sa = with_agents(1000, agents);
+  sa.peers = {b.svc.status()};
+  ASSERT_TRUE(a.svc.step(sa));
+  ServiceStep first = with_agents(1000, agents);
+  first.peers = {a.svc.status()};
+  ASSERT_TRUE(b.svc.step(first));
+  first.snapshot = a.svc.log().snapshot();
+  first.snapshot_epoch = a.svc.epoch();
+  ASSERT_TRUE(b.svc.step(first));
+  ASSERT_FALSE(b.svc.status().needs_snapshot);
+
+  ServiceStep ev = with_agents(1010, agents);
+  ev.peers = {b.svc.status()};
+  for (int i = 1; i <= 5; ++i) {
+    ev.envelopes.push_back({"bridge/laptop", static_cast<std::uint64_t>(i), AppEvent{EventClassId{"go"}, {{"n", std::int64_t{i}}}, GoalId{2}}});
+  }
+  auto o = a.svc.step(ev);
+  ASSERT_TRUE(o);
+  ASSERT_EQ(o->replicate.size(), 5u);
+  for (std::size_t i = 0; i + 1 < o->replicate.size(); ++i) EXPECT_FALSE(o->replicate[i].closes_batch) << i;
+  EXPECT_TRUE(o->replicate.back().closes_batch);
+  EXPECT_EQ(o->assignments.size(), 5u);  // the five goals, placed together
+  // The journal holds the same boundary, so a recovery flushes where the primary did.
+  auto journaled = a.journal.load();
+  ASSERT_TRUE(journaled);
+  ASSERT_FALSE(journaled->entries.empty());
+  EXPECT_TRUE(journaled->entries.back().closes_batch);
+  ServiceStep sb;
+  sb.now_ms = ev.now_ms;
+  sb.peers = {a.svc.status()};
+  sb.entries = o->replicate;
+  ASSERT_TRUE(b.svc.step(sb));
+  EXPECT_FALSE(b.svc.log().batch_open());
+  EXPECT_EQ(encode(b.svc.log().control().state()), encode(a.svc.log().control().state()));
+}
+
 TEST(ReorgService, BackupHoldsThePrimarysStateAndTakesOverWithoutLosingAnything) {
   Replica a{"a", 10};
   Replica b{"b", 5};

@@ -45,6 +45,9 @@ struct ControlComponent::Plan {
 ControlComponent::ControlComponent(Organization org)
     : org_(std::make_unique<Organization>(std::move(org))),
       tree_(std::make_unique<GoalTree>(org_->goals)) {}
+ControlComponent::ControlComponent(ControlComponent&&) noexcept = default;
+ControlComponent& ControlComponent::operator=(ControlComponent&&) noexcept = default;
+ControlComponent::~ControlComponent() = default;
 
 Result<void> ControlComponent::add_agent(Agent agent) {
   if (agent.id.empty()) return fail(ErrorCode::kInvalidInput, "an agent needs an id");
@@ -85,11 +88,12 @@ std::vector<GoalToAssign> ControlComponent::active_goals() const {
 }
 
 std::vector<GoalId> ControlComponent::unassignable() const {
-  std::set<GoalId> assigned;
-  for (const auto& a : assignments_) assigned.insert(a.goal);
+  // Both in goal order: one pass.
   std::vector<GoalId> out;
-  for (GoalId id : tree_->active_leaves()) {
-    if (!assigned.contains(id)) out.push_back(id);
+  std::size_t i = 0;
+  for (const auto& g : active_) {
+    while (i < assignments_.size() && assignments_[i].goal < g.id) ++i;
+    if (i == assignments_.size() || assignments_[i].goal != g.id) out.push_back(g.id);
   }
   return out;
 }
@@ -120,6 +124,44 @@ Result<StepReport> ControlComponent::apply(const Input& input) {
   auto p = plan(input);
   if (!p) return std::unexpected(p.error());
   return run(std::move(*p));
+}
+
+Result<void> ControlComponent::defer(const Input& input) {
+  if (!started()) return fail(ErrorCode::kConflict, "'{}' before the organization started", describe(input));
+  auto p = plan(input);
+  if (!p) return std::unexpected(p.error());
+  if (!deferred_) {
+    deferred_ = std::make_unique<Plan>(std::move(*p));
+    return {};
+  }
+  // One plan for the batch: the union of what each input asks for.
+  Plan& into = *deferred_;
+  auto append = [](std::vector<GoalId>& to, const std::vector<GoalId>& from) { to.insert(to.end(), from.begin(), from.end()); };
+  append(into.goals.added, p->goals.added);
+  append(into.goals.removed, p->goals.removed);
+  append(into.goals.created, p->goals.created);
+  append(into.goals.changed, p->goals.changed);
+  into.agents_or_policies_changed = into.agents_or_policies_changed || p->agents_or_policies_changed;
+  if (p->forced_mode) {
+    into.forced_mode = into.forced_mode == ReorgMode::kFull ? ReorgMode::kFull : *p->forced_mode;
+  }
+  into.orphaned.insert(p->orphaned.begin(), p->orphaned.end());
+  into.notices.insert(into.notices.end(), p->notices.begin(), p->notices.end());
+  return {};
+}
+
+StepReport ControlComponent::flush() {
+  if (!deferred_) return {};
+  Plan p = std::move(*deferred_);
+  deferred_.reset();
+  // A goal may have entered and left Active within the batch: each list once, in id order.
+  for (auto* list : {&p.goals.added, &p.goals.removed, &p.goals.created, &p.goals.changed}) {
+    std::sort(list->begin(), list->end());
+    list->erase(std::unique(list->begin(), list->end()), list->end());
+  }
+  auto r = run(std::move(p));
+  CADRE_EXPECTS(r.has_value());  // run() reports failures in the report, never as an error
+  return std::move(*r);
 }
 
 Result<ControlComponent::Plan> ControlComponent::plan(const Input& input) {
@@ -269,76 +311,125 @@ Result<ControlComponent::Plan> ControlComponent::plan(const Input& input) {
       input);
 }
 
+namespace {
+bool by_goal(const Assignment& x, const Assignment& y) { return x.goal < y.goal; }
+}  // namespace
+
+void ControlComponent::sync_active(const ActiveChanges& changes) {
+  // active_ is kept equal to the tree's Active leaves, in id order: the goals that left Active
+  // go, those that entered it (and are still there: a batch may do both) come in.
+  if (!changes.removed.empty()) {
+    std::erase_if(active_, [&](const GoalToAssign& g) {
+      return std::binary_search(changes.removed.begin(), changes.removed.end(), g.id);
+    });
+  }
+  const std::size_t old_size = active_.size();
+  for (GoalId id : changes.added) {
+    const GoalInstance* g = tree_->find(id);
+    if (g == nullptr || g->state != GoalState::kActive) continue;
+    const GoalClass* cls = org_->goals.find_goal(g->cls);
+    if (cls != nullptr && cls->is_leaf()) active_.push_back({id, g->cls, g->params});
+  }
+  auto by_id = [](const GoalToAssign& x, const GoalToAssign& y) { return x.id < y.id; };
+  if (old_size != active_.size() && !std::is_sorted(active_.begin(), active_.end(), by_id)) {
+    std::sort(active_.begin(), active_.end(), by_id);
+  }
+#ifndef NDEBUG
+  const std::vector<GoalId> leaves = tree_->active_leaves();
+  CADRE_EXPECTS(leaves.size() == active_.size());
+  for (std::size_t k = 0; k < leaves.size(); ++k) CADRE_EXPECTS(leaves[k] == active_[k].id);
+#endif
+}
+
+bool ControlComponent::is_active_leaf(GoalId id) const {
+  const auto it = std::lower_bound(active_.begin(), active_.end(), id,
+                                   [](const GoalToAssign& g, GoalId v) { return g.id < v; });
+  return it != active_.end() && it->id == id;
+}
+
 Result<StepReport> ControlComponent::run(Plan plan) {
   StepReport report;
   report.goals = plan.goals;
   for (const auto& [on, text] : plan.notices) notify(report, on, text);
+  sync_active(plan.goals);
 
   // 1. Withdraw what can no longer stand: goals that left Active, unavailable agents, orphans.
-  const std::vector<GoalId> leaves = tree_->active_leaves();
-  const std::set<GoalId> active(leaves.begin(), leaves.end());
-  std::vector<Assignment> kept;
-  for (const auto& a : assignments_) {
-    const auto rec = agents_.find(a.agent);
-    const bool agent_ok = rec != agents_.end() && rec->second.available();
-    if (active.contains(a.goal) && agent_ok && !plan.orphaned.contains(a.goal)) {
-      kept.push_back(a);
-    } else {
-      report.withdrawn.push_back(a);
+  // Nothing can fall when no goal left Active, no agent or policy changed and nothing is orphaned.
+  const std::size_t had = assignments_.size();
+  if (!plan.goals.removed.empty() || !plan.orphaned.empty() || plan.agents_or_policies_changed) {
+    std::vector<Assignment> kept;
+    kept.reserve(assignments_.size());
+    for (auto& a : assignments_) {
+      const auto rec = agents_.find(a.agent);
+      const bool agent_ok = rec != agents_.end() && rec->second.available();
+      if (is_active_leaf(a.goal) && agent_ok && !plan.orphaned.contains(a.goal)) {
+        kept.push_back(std::move(a));
+      } else {
+        report.withdrawn.push_back(std::move(a));
+      }
     }
+    assignments_ = std::move(kept);
   }
-  const bool lost_some = kept.size() != assignments_.size();
+  const bool lost_some = assignments_.size() != had;
 
   // 2. Decide whether and how to reorganize.
   const bool new_goals = !plan.goals.added.empty();
-  const bool something_unassigned = kept.size() < active.size();
+  const bool something_unassigned = assignments_.size() < active_.size();
   const bool reorganize_now = plan.forced_mode.has_value() || new_goals || lost_some ||
                               plan.agents_or_policies_changed || (something_unassigned && !plan.goals.removed.empty());
-  assignments_ = kept;
   if (reorganize_now) {
+    // The goals and the current assignments are lent to the problem, not copied.
     ReorgProblem problem;
     problem.org = org_.get();
     problem.agents = available_agents();
-    problem.goals = active_goals();
-    problem.current = assignments_;
+    problem.goals = std::move(active_);
+    problem.current = std::move(assignments_);
     problem.mode = plan.forced_mode.value_or(org_->policies.reorganization.on_change);
     auto result = reorganize(problem);
+    active_ = std::move(problem.goals);
+    std::vector<Assignment> before = std::move(problem.current);
     report.reorganized = true;
     report.mode = problem.mode;
     if (!result) {
       report.notices.push_back({"reorganized", "escalate", "reorganization failed: " + result.error().message});
+      assignments_ = std::move(before);
     } else {
-      std::map<GoalId, Assignment> before;
-      for (const auto& a : assignments_) before.emplace(a.goal, a);
-      std::set<GoalId> now_assigned;
-      for (const auto& a : result->assignments) {
-        now_assigned.insert(a.goal);
-        auto it = before.find(a.goal);
-        if (it == before.end() || it->second.agent != a.agent || it->second.role != a.role) {
+      std::vector<Assignment>& now = result->assignments;
+      if (!std::is_sorted(before.begin(), before.end(), by_goal)) std::sort(before.begin(), before.end(), by_goal);
+      if (!std::is_sorted(now.begin(), now.end(), by_goal)) std::sort(now.begin(), now.end(), by_goal);
+      // One pass over both, in goal order: new, moved and ended assignments.
+      std::size_t i = 0;
+      for (const auto& a : now) {
+        while (i < before.size() && before[i].goal < a.goal) report.withdrawn.push_back(before[i++]);
+        const bool had_one = i < before.size() && before[i].goal == a.goal;
+        if (!had_one || before[i].agent != a.agent || before[i].role != a.role) {
           report.added.push_back(a);
-          if (it != before.end()) report.withdrawn.push_back(it->second);
+          if (had_one) report.withdrawn.push_back(before[i]);
           potential_when_assigned_[a.goal] = a.potential;
         }
+        if (had_one) ++i;
       }
-      for (const auto& [goal, a] : before) {
-        if (!now_assigned.contains(goal)) report.withdrawn.push_back(a);
-      }
-      assignments_ = result->assignments;
+      while (i < before.size()) report.withdrawn.push_back(before[i++]);
+      assignments_ = std::move(now);
     }
   }
   std::sort(report.withdrawn.begin(), report.withdrawn.end());
-  std::erase_if(potential_when_assigned_, [&](const auto& kv) { return !active.contains(kv.first); });
+  for (GoalId id : plan.goals.removed) potential_when_assigned_.erase(id);
 
   // 3. Report what nobody can pursue; escalate only what is newly so.
   report.unassignable = unassignable();
   report.oaf = oaf();
-  for (GoalId id : report.unassignable) {
-    const bool was_assigned_or_new =
-        std::any_of(report.withdrawn.begin(), report.withdrawn.end(), [&](const Assignment& a) { return a.goal == id; }) ||
-        std::find(plan.goals.added.begin(), plan.goals.added.end(), id) != plan.goals.added.end();
-    if (was_assigned_or_new) {
-      const GoalInstance* g = tree_->find(id);
-      notify(report, "unassignable", fmt::format("goal {} {}({}) cannot be pursued by any live agent", id, g->cls, to_string(g->params)));
+  if (!report.unassignable.empty()) {
+    std::set<GoalId> withdrawn_goals;
+    for (const auto& a : report.withdrawn) withdrawn_goals.insert(a.goal);
+    for (GoalId id : report.unassignable) {
+      const bool was_assigned_or_new =
+          withdrawn_goals.contains(id) ||
+          std::find(plan.goals.added.begin(), plan.goals.added.end(), id) != plan.goals.added.end();
+      if (was_assigned_or_new) {
+        const GoalInstance* g = tree_->find(id);
+        notify(report, "unassignable", fmt::format("goal {} {}({}) cannot be pursued by any live agent", id, g->cls, to_string(g->params)));
+      }
     }
   }
   if (report.reorganized && (!report.added.empty() || !report.withdrawn.empty())) {
@@ -350,6 +441,7 @@ Result<StepReport> ControlComponent::run(Plan plan) {
 }
 
 ControlState ControlComponent::state() const {
+  CADRE_EXPECTS(!deferred_);  // a batch's plan is not part of the state: flush() first
   ControlState s;
   for (const auto& [id, g] : tree_->instances()) s.goals.push_back(g);
   s.next_goal_id = tree_->next_id();
@@ -382,6 +474,8 @@ Result<ControlComponent> ControlComponent::restore(Organization org, ControlStat
     }
   }
   cc.assignments_ = std::move(s.assignments);
+  std::sort(cc.assignments_.begin(), cc.assignments_.end(), by_goal);
+  cc.active_ = cc.active_goals();
   cc.potential_when_assigned_ = std::move(s.potential_when_assigned);
   cc.goal_pins_ = std::move(s.goal_pins);
   return cc;

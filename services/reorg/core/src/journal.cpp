@@ -8,7 +8,7 @@ using nlohmann::json;
 
 json encode(const LogEntry& e) {
   return {{"index", e.index}, {"epoch", e.epoch}, {"source", e.envelope.source}, {"seq", e.envelope.seq},
-          {"input", encode(e.envelope.input)}};
+          {"input", encode(e.envelope.input)}, {"closes_batch", e.closes_batch}};
 }
 
 Result<LogEntry> decode_log_entry(const json& j) {
@@ -22,8 +22,14 @@ Result<LogEntry> decode_log_entry(const json& j) {
   if (!j.contains("input")) return fail(ErrorCode::kInvalidInput, "log entry: no 'input'");
   auto input = decode_input(j["input"]);
   if (!input) return fail(ErrorCode::kInvalidInput, "log entry: {}", input.error().message);
+  bool closes_batch = true;  // journals written before batches: every entry was its own batch
+  if (j.contains("closes_batch")) {
+    if (!j["closes_batch"].is_boolean()) return fail(ErrorCode::kInvalidInput, "log entry: 'closes_batch' must be a boolean");
+    closes_batch = j["closes_batch"].get<bool>();
+  }
   return LogEntry{j["index"].get<std::uint64_t>(), j["epoch"].get<std::uint64_t>(),
-                  Envelope{j["source"].get<std::string>(), j["seq"].get<std::uint64_t>(), std::move(*input)}};
+                  Envelope{j["source"].get<std::string>(), j["seq"].get<std::uint64_t>(), std::move(*input)},
+                  closes_batch};
 }
 
 json encode(const ReplicaLog::Snapshot& s) {
@@ -58,6 +64,9 @@ Result<ReplicaLog> recover(const Organization& org, Recovered r) {
     auto ok = log->replay(e);
     if (!ok) return fail(ErrorCode::kInvalidInput, "journal entry {}: {}", e.index, ok.error().message);
   }
+  // The journal may end inside a batch (the primary stopped before it closed it, or this was a
+  // backup that had part of one): what it has is reasoned about now, as a new primary would.
+  (void)log->close_batch();
   return log;
 }
 

@@ -39,12 +39,23 @@ StepReport ReplicaLog::apply_entry(const LogEntry& e, std::string* reason) {
   watermarks_[e.envelope.source] = e.envelope.seq;
   tail_.push_back(e);
   if (tail_.size() > kTailEntries) tail_.pop_front();
-  auto r = control_.apply(e.envelope.input);
-  if (r) return std::move(*r);
-  *reason = r.error().message;
-  rejections_[{e.envelope.source, e.envelope.seq}] = *reason;
-  if (rejections_.size() > kRejectionsKept) rejections_.erase(rejections_.begin());
-  return StepReport{};
+  // A batch ends before an entry of another epoch (a predecessor's open batch, in a journal).
+  if (control_.has_deferred() && e.epoch != batch_epoch_) (void)control_.flush();
+  batch_epoch_ = e.epoch;
+  auto r = control_.defer(e.envelope.input);
+  if (!r) {
+    *reason = r.error().message;
+    rejections_[{e.envelope.source, e.envelope.seq}] = *reason;
+    if (rejections_.size() > kRejectionsKept) rejections_.erase(rejections_.begin());
+  }
+  return e.closes_batch ? control_.flush() : StepReport{};
+}
+
+StepReport ReplicaLog::close_batch() {
+  in_batch_ = false;
+  if (!control_.has_deferred()) return {};
+  if (!tail_.empty()) tail_.back().closes_batch = true;
+  return control_.flush();
 }
 
 IntakeResult ReplicaLog::submit(const Envelope& e, std::uint64_t epoch) {
@@ -79,7 +90,7 @@ IntakeResult ReplicaLog::submit(const Envelope& e, std::uint64_t epoch) {
   Envelope next = e;
   bool first = true;
   while (true) {
-    LogEntry entry{last_index_ + 1, epoch, next};
+    LogEntry entry{last_index_ + 1, epoch, next, !in_batch_};
     std::string reason;
     StepReport report = apply_entry(entry, &reason);
     if (first) {

@@ -139,15 +139,15 @@ std::vector<Envelope> ReorgService::observe_agents(const ServiceStep& in) {
 
 Result<void> ReorgService::as_primary(const ServiceStep& in, ServiceOutput& out) {
   // Agents' own announcements first, then what senders asked for, in arrival order.
+  // One step is one batch: the organization is reasoned about once, after all of them.
   std::vector<Envelope> batch = observe_agents(in);
   batch.insert(batch.end(), in.envelopes.begin(), in.envelopes.end());
   std::map<std::string, Ack> acks;
+  if (out.took_over) (void)log_.close_batch();  // a batch the old primary left open ends here
+  log_.open_batch();
   for (const auto& e : batch) {
     IntakeResult r = log_.submit(e, epoch_);
     out.replicate.insert(out.replicate.end(), r.logged.begin(), r.logged.end());
-    for (auto& rep : r.reports) {
-      out.notices.insert(out.notices.end(), rep.notices.begin(), rep.notices.end());
-    }
     if (r.what == Intake::kRefused) {
       out.log.push_back(fmt::format("refused input {} from '{}': {}", e.seq, e.source, r.reason));
       continue;
@@ -162,6 +162,9 @@ Result<void> ReorgService::as_primary(const ServiceStep& in, ServiceOutput& out)
       out.log.push_back(fmt::format("rejected input {} from '{}': {}", e.seq, e.source, r.reason));
     }
   }
+  StepReport report = log_.close_batch();
+  out.notices.insert(out.notices.end(), report.notices.begin(), report.notices.end());
+  if (!out.replicate.empty()) out.replicate.back().closes_batch = true;
   // Durable before anyone hears of it; acknowledged once the backups have it too.
   if (auto ok = journal_.append(out.replicate); !ok) return ok;
   for (auto& [source, ack] : acks) {
@@ -184,7 +187,7 @@ Result<void> ReorgService::as_primary(const ServiceStep& in, ServiceOutput& out)
     const std::uint64_t first_new = out.replicate.empty() ? log_.last_index() : out.replicate.front().index - 1;
     if (lagging < first_new) out.replicate = log_.entries_after(lagging);
   }
-  publish_changes(out, out.took_over);
+  publish_changes(out, report, out.took_over);
   return {};
 }
 
@@ -235,28 +238,44 @@ void ReorgService::release_acks(const ServiceStep& in, ServiceOutput& out) {
   for (auto& [source, ack] : merged) out.acks.push_back(std::move(ack));
 }
 
-void ReorgService::publish_changes(ServiceOutput& out, bool everything) {
+void ReorgService::publish_changes(ServiceOutput& out, const StepReport& report, bool everything) {
   if (everything) {
     published_goals_.clear();
     published_assignments_.clear();
   }
-  for (const auto& [id, g] : log_.control().goals().instances()) {
-    auto it = published_goals_.find(id);
+  const GoalTree& tree = log_.control().goals();
+  auto publish_goal = [&](const GoalInstance& g) {
+    auto it = published_goals_.find(g.id);
     if (it == published_goals_.end() || it->second != g.state) {
       out.goals.push_back(g);
-      published_goals_[id] = g.state;
+      published_goals_[g.id] = g.state;
+    }
+  };
+  if (everything) {
+    for (const auto& [id, g] : tree.instances()) publish_goal(g);
+  } else {
+    for (GoalId id : report.goals.changed) {
+      if (const GoalInstance* g = tree.find(id)) publish_goal(*g);
     }
   }
-  std::map<GoalId, Assignment> now;
-  for (const auto& a : log_.control().assignments()) now.emplace(a.goal, a);
-  for (const auto& [goal, a] : now) {
-    auto it = published_assignments_.find(goal);
-    if (it == published_assignments_.end() || !(it->second == a)) out.assignments.push_back(a);
+  // Assignments change only when the batch reorganized or withdrew some: then compare the
+  // component's (in goal order) with what was published (in goal order), in one pass.
+  if (!everything && !report.reorganized && report.withdrawn.empty()) return;
+  std::vector<Assignment> now = log_.control().assignments();
+  if (!std::is_sorted(now.begin(), now.end(), [](const Assignment& x, const Assignment& y) { return x.goal < y.goal; })) {
+    std::sort(now.begin(), now.end(), [](const Assignment& x, const Assignment& y) { return x.goal < y.goal; });
   }
-  for (const auto& [goal, a] : published_assignments_) {
-    if (!now.contains(goal)) out.withdrawn.push_back(goal);
+  std::map<GoalId, Assignment> published;
+  auto pub = published_assignments_.begin();
+  for (const Assignment& a : now) {
+    while (pub != published_assignments_.end() && pub->first < a.goal) out.withdrawn.push_back((pub++)->first);
+    const bool same = pub != published_assignments_.end() && pub->first == a.goal && pub->second == a;
+    if (pub != published_assignments_.end() && pub->first == a.goal) ++pub;
+    if (!same) out.assignments.push_back(a);
+    published.emplace_hint(published.end(), a.goal, a);
   }
-  published_assignments_ = std::move(now);
+  for (; pub != published_assignments_.end(); ++pub) out.withdrawn.push_back(pub->first);
+  published_assignments_ = std::move(published);
 }
 
 }  // namespace cadre::reorg

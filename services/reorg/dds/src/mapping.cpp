@@ -779,6 +779,7 @@ OwnedSample<cadre_LogEntry> to_wire(const LogEntry& e) {
   s->source = dup(e.envelope.source);
   s->seq = e.envelope.seq;
   s->input = dup(encode(e.envelope.input).dump());
+  s->closes_batch = e.closes_batch;
   return s;
 }
 
@@ -790,7 +791,7 @@ Result<LogEntry> from_wire(const cadre_LogEntry& w) {
   CADRE_WIRE_GET(seq, positive(w.seq, "seq"), head);
   CADRE_WIRE_GET(json, json_field(w.input, "input", kMaxInputJson), head);
   CADRE_WIRE_GET(input, decode_input(json), head + ": input");
-  return LogEntry{index, epoch, Envelope{std::move(source), seq, std::move(input)}};
+  return LogEntry{index, epoch, Envelope{std::move(source), seq, std::move(input)}, w.closes_batch};
 }
 
 OwnedSample<cadre_Snapshot> to_wire(const SnapshotMessage& m) {

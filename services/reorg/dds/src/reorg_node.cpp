@@ -85,7 +85,11 @@ struct ReorgNode::Impl {
   std::map<std::string, ReplicaView> peers;          // other replicas, last status
   std::map<std::uint64_t, LogEntry> pending_entries; // from the primary, by index
   std::deque<Envelope> inbox;                        // events and commands not yet stepped
-  static constexpr std::size_t kMaxInputsPerStep = 32;
+  // Inputs per step (one batch): adapted so that a step stays within lease/4, between
+  // kMinInputsPerStep and kMaxInputsPerStep (liveliness is asserted between steps).
+  static constexpr std::size_t kMinInputsPerStep = 32;
+  static constexpr std::size_t kMaxInputsPerStep = 8192;
+  std::size_t inputs_per_step = kMinInputsPerStep;
   std::optional<wire::SnapshotMessage> pending_snapshot;  // the newest from a primary
   std::deque<std::uint64_t> written_log;             // log instances this primary still maintains
   std::int64_t last_snapshot_sent_ms = -1000000;
@@ -114,7 +118,9 @@ struct ReorgNode::Impl {
   Result<void> forget_log();  // after stepping down: its entries are not the log any more
   Result<void> unregister_oldest_log();
   Result<void> send_snapshot();
-  // Every kSnapshotEvery entries the journal gets a snapshot, so that recovery stays short.
+  // The journal gets a snapshot after kSnapshotEvery entries, or as many entries as the state
+  // has goal instances if that is more (a snapshot costs O(state): this keeps it O(1) per
+  // entry), so that recovery stays short.
   static constexpr std::uint64_t kSnapshotEvery = 1000;
   std::uint64_t snapshot_index = 0;
   Result<void> maybe_snapshot();
@@ -248,7 +254,9 @@ std::optional<std::string> ReorgNode::Impl::unfit(const Agent& a) const {
 
 Result<void> ReorgNode::Impl::maybe_snapshot() {
   const std::uint64_t index = service->log().last_index();
-  if (index < snapshot_index + kSnapshotEvery) return {};
+  const std::uint64_t every = std::max<std::uint64_t>(kSnapshotEvery, service->log().control().goals().instances().size());
+  if (index < snapshot_index + every) return {};
+  if (service->log().batch_open()) return {};  // a backup inside a batch: at its end
   if (auto ok = journal->save_snapshot(service->log().snapshot(), service->epoch()); !ok) {
     return fail(ok.error().code, "journal {}: {}", config.journal_path, ok.error().message);
   }
@@ -549,9 +557,9 @@ Result<void> ReorgNode::iterate() {
     in.entries.push_back(it->second);
     ++next;
   }
-  // At most kMaxInputsPerStep inputs per step, so that one step stays short (liveliness is
+  // At most inputs_per_step inputs per step, so that one step stays short (liveliness is
   // asserted between steps); the rest wait in the inbox, in arrival order.
-  const std::size_t batch = std::min(n.inbox.size(), Impl::kMaxInputsPerStep);
+  const std::size_t batch = std::min(n.inbox.size(), n.inputs_per_step);
   in.envelopes.assign(n.inbox.begin(), n.inbox.begin() + static_cast<std::ptrdiff_t>(batch));
 
   if (n.pending_snapshot && !n.service->primary()) {
@@ -560,8 +568,17 @@ Result<void> ReorgNode::iterate() {
     n.pending_snapshot.reset();
   }
 
+  const std::int64_t step_start = n.now();
   auto out = n.service->step(in);
   if (!out) return fail(out.error().code, "step: {}", out.error().message);
+  // Fewer inputs next time if this step took over lease/4; more if it was full and took less
+  // than lease/10 (a step's reasoning costs O(goals) once, then little per input).
+  const std::int64_t took = n.now() - step_start;
+  if (took * 4 > n.config.lease_ms) {
+    n.inputs_per_step = std::max(Impl::kMinInputsPerStep, n.inputs_per_step / 2);
+  } else if (batch == n.inputs_per_step && took * 10 < n.config.lease_ms) {
+    n.inputs_per_step = std::min(Impl::kMaxInputsPerStep, n.inputs_per_step * 2);
+  }
   n.pending_entries.erase(n.pending_entries.begin(), n.pending_entries.upper_bound(n.service->log().last_index()));
   if (out->primary) {
     n.inbox.erase(n.inbox.begin(), n.inbox.begin() + static_cast<std::ptrdiff_t>(batch));

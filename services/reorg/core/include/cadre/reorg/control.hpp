@@ -8,6 +8,11 @@
 //   r = *cc.apply(Input{GoalAchieved{GoalId{4}}});   // every later change is one input
 //   for (const Assignment& a : cc.assignments()) ...
 //
+//   // Or a batch: each input is checked and changes the goal tree and the agents at once, but
+//   // the organization is reasoned about (and reorganized) once, at flush().
+//   (void)cc.defer(in1); (void)cc.defer(in2);        // each may be rejected, like apply()
+//   r = cc.flush();                                  // what apply() would report, for the batch
+//
 // Organizational reasoning (when to reorganize; tested in control_test.cpp):
 //  - goals enter Active, an agent joins, is lost, decommissioned or readmitted, a policy
 //    changes (pin, forbid), or goals are still unassigned: reorganize with the organization's
@@ -97,14 +102,22 @@ class ControlComponent {
   explicit ControlComponent(Organization org);
   ControlComponent(const ControlComponent&) = delete;
   ControlComponent& operator=(const ControlComponent&) = delete;
-  ControlComponent(ControlComponent&&) = default;
-  ControlComponent& operator=(ControlComponent&&) = default;
-  ~ControlComponent() = default;
+  ControlComponent(ControlComponent&&) noexcept;
+  ControlComponent& operator=(ControlComponent&&) noexcept;
+  ~ControlComponent();
 
   // Before start(): agents of the team. Fails on a duplicate id or unknown agent type.
   [[nodiscard]] Result<void> add_agent(Agent agent);
   [[nodiscard]] Result<StepReport> start();
   [[nodiscard]] Result<StepReport> apply(const Input& input);
+  // Batches. defer() checks and applies one input to the goal tree and the agents (an error
+  // leaves the state unchanged, as in apply()); flush() then reasons about the organization once
+  // for everything deferred since the last flush, as apply() does for one input. Assignments
+  // change only at flush(). A replica's log carries the batch boundaries (LogEntry::closes_batch)
+  // so that backups flush where the primary did. state() must not be taken with inputs deferred.
+  [[nodiscard]] Result<void> defer(const Input& input);
+  [[nodiscard]] StepReport flush();
+  [[nodiscard]] bool has_deferred() const { return deferred_ != nullptr; }
 
   [[nodiscard]] const Organization& organization() const { return *org_; }
   [[nodiscard]] const GoalTree& goals() const { return *tree_; }
@@ -123,15 +136,19 @@ class ControlComponent {
   [[nodiscard]] Result<Plan> plan(const Input& input);
   [[nodiscard]] Result<StepReport> run(Plan plan);
   [[nodiscard]] std::vector<Agent> available_agents() const;
-  [[nodiscard]] std::vector<GoalToAssign> active_goals() const;
+  [[nodiscard]] std::vector<GoalToAssign> active_goals() const;  // from the tree, O(n)
+  void sync_active(const ActiveChanges& changes);
+  [[nodiscard]] bool is_active_leaf(GoalId id) const;
   void notify(StepReport& report, const std::string& on, const std::string& text) const;
 
   std::unique_ptr<Organization> org_;  // stable address: the tree refers to org_->goals
   std::unique_ptr<GoalTree> tree_;
   std::map<AgentId, AgentRecord> agents_;
   std::vector<Assignment> assignments_;                // in goal order
+  std::vector<GoalToAssign> active_;                   // the tree's Active leaves, in id order
   std::map<GoalId, Score> potential_when_assigned_;    // for degrade_threshold
   std::map<GoalId, AgentId> goal_pins_;                // operator pins of single instances
+  std::unique_ptr<Plan> deferred_;                     // what defer() collected since flush()
 };
 
 }  // namespace cadre::reorg

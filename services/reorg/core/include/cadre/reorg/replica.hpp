@@ -42,6 +42,9 @@ struct LogEntry {
   std::uint64_t index = 0;  // 1, 2, 3, ... across all senders
   std::uint64_t epoch = 0;  // of the primary that ordered it
   Envelope envelope;
+  // The organization is reasoned about (and reorganized) after this entry: it is the last of a
+  // batch (ReplicaLog::close_batch). A batch also ends before an entry of another epoch.
+  bool closes_batch = true;
 };
 
 enum class Intake { kApplied, kRejected, kDuplicate, kBuffered, kRefused };
@@ -51,7 +54,7 @@ struct IntakeResult {
   Intake what = Intake::kApplied;  // what happened to the submitted envelope
   std::string reason;              // for kRejected and kRefused
   std::vector<LogEntry> logged;    // entries this call appended (buffered ones may follow it)
-  std::vector<StepReport> reports; // one per applied entry, same order
+  std::vector<StepReport> reports; // outside a batch: one per applied entry, same order
 };
 
 class ReplicaLog {
@@ -64,6 +67,15 @@ class ReplicaLog {
   [[nodiscard]] Result<StepReport> start() { return control_.start(); }
   // Primary: an envelope from a sender, ordered under `epoch`.
   [[nodiscard]] IntakeResult submit(const Envelope& e, std::uint64_t epoch);
+  // Batches (ControlComponent::defer): inputs submitted between open_batch() and close_batch()
+  // are checked and ordered one by one, but the organization is reasoned about once, at
+  // close_batch(), which marks the batch's last entry closes_batch and reports for the batch.
+  // Outside a batch every entry is a batch of its own. close_batch() with nothing deferred
+  // reports nothing; a new primary calls it to end a batch its predecessor left open.
+  void open_batch() { in_batch_ = true; }
+  [[nodiscard]] StepReport close_batch();
+  // Inputs deferred and not yet reasoned about (a backup that has part of a batch).
+  [[nodiscard]] bool batch_open() const { return control_.has_deferred(); }
   // Backup: the primary's next entry; index must be last_index() + 1 (kConflict otherwise).
   [[nodiscard]] Result<StepReport> replay(const LogEntry& e);
 
@@ -86,6 +98,8 @@ class ReplicaLog {
 
  private:
   StepReport apply_entry(const LogEntry& e, std::string* reason);
+  bool in_batch_ = false;
+  std::uint64_t batch_epoch_ = 0;  // of the entries deferred in the open batch
 
   ControlComponent control_;
   std::uint64_t last_index_ = 0;

@@ -100,7 +100,7 @@ class ReorgService {
   Result<void> as_backup(const ServiceStep& in, ServiceOutput& out);
   Result<void> as_primary(const ServiceStep& in, ServiceOutput& out);
   std::vector<Envelope> observe_agents(const ServiceStep& in);
-  void publish_changes(ServiceOutput& out, bool everything);
+  void publish_changes(ServiceOutput& out, const StepReport& report, bool everything);
   void release_acks(const ServiceStep& in, ServiceOutput& out);
 
   ServiceConfig config_;
