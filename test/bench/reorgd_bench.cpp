@@ -14,7 +14,8 @@
 //                     printed the new epoch and the goals are held again (breakdown: kill ->
 //                     "replica 'r1' liveliness lost" -> "primary now" -> epochs -> held).
 //   (c) throughput    reorgd_load --mode rate against 1 and against 3 replicas: acked events/s,
-//                     for applied patrol events (each makes a goal) and for rejected ones.
+//                     for cycle (patrol events and the achieved reports of the goals they make),
+//                     applied patrol events (each makes a goal) and rejected ones.
 //   (d) memory        VmRSS/VmHWM of cadre-reorgd with 100 agents announced (reorgd_load --mode spread).
 //   floor             ddsperf ping/pong round trip on the same config.
 //
@@ -248,7 +249,7 @@ struct Options {
   std::int64_t grace_ms = 500;
   double seconds = 8.0;
   std::int64_t window = 1000;         // (c) rejected events in flight
-  std::int64_t window_applied = 100;  // (c) applied events in flight (each is slow: see the README)
+  std::int64_t window_applied = 1000;  // (c) applied events in flight
   int agents_d = 100;
   std::string keep;  // keep the children's logs here
   std::string reorgd = CADRE_REORGD;
@@ -852,7 +853,7 @@ int main(int argc, char** argv) {
   if (o.only.contains("a")) ok = bench_a(o, report) && ok;
   if (o.only.contains("b")) ok = bench_b(o, report) && ok;
   if (o.only.contains("c")) {
-    for (const char* kind : {"applied", "rejected"}) {
+    for (const char* kind : {"cycle", "applied", "rejected"}) {
       ok = bench_c(o, 1, kind, report) && ok;
       ok = bench_c(o, 3, kind, report) && ok;
     }

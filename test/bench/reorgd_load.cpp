@@ -7,7 +7,11 @@
 // then `patrol` events on its DivideArea goal as sender "bridge/load-laptop":
 //   --mode rate    keeps --window events unacknowledged in flight (--kind applied: patrol on
 //                  DivideArea, each makes a PatrolArea goal; --kind rejected: patrol on a goal id
-//                  that does not exist, rejected by the organization); after --warmup-s it counts
+//                  that does not exist, rejected by the organization; --kind cycle: applied
+//                  patrol events, and every PatrolArea a patroller is assigned is reported
+//                  `achieved` by sender "bridge/load-patrollers", also with --window in flight:
+//                  goals come and go, as in a mission, so the Active set stays bounded; both
+//                  senders' events count); after --warmup-s it counts
 //                  acknowledged events for --seconds and prints
 //                  `result kind=K acked=N seconds=S rate=R rejected=K goals=G epoch=E`
 //   --mode spread  sends --spread-events events, waits until every one is acknowledged and
@@ -26,7 +30,9 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <map>
+#include <set>
 #include <optional>
 #include <set>
 #include <string>
@@ -70,7 +76,7 @@ struct Options {
   std::uint32_t domain = 0;
   int patrollers = 3;
   std::string mode = "rate";
-  std::string kind = "applied";  // rate: `applied` patrol events on DivideArea, or `rejected` (unknown goal)
+  std::string kind = "applied";  // rate: `applied` patrol events on DivideArea, `rejected` (unknown goal), `cycle`
   std::int64_t window = 1000;
   double seconds = 8.0;
   double warmup_s = 1.0;
@@ -84,7 +90,7 @@ bool parse(int argc, char** argv, Options& o) {
     const std::string_view a = argv[i];
     if (a == "--help" || a == "-h") {
       say("reorgd_load --domain D [--patrollers N] [--mode rate|spread|observe] [--window W] [--seconds S]\n"
-          "            [--kind applied|rejected] [--warmup-s S] [--spread-events K] [--lease-ms L]");
+          "            [--kind applied|rejected|cycle] [--warmup-s S] [--spread-events K] [--lease-ms L]");
       std::exit(0);
     }
     if (i + 1 >= argc) return false;
@@ -103,7 +109,7 @@ bool parse(int argc, char** argv, Options& o) {
     else return false;
     if (end == nullptr || *end != '\0') return false;
   }
-  return (o.mode == "rate" || o.mode == "spread" || o.mode == "observe") && (o.kind == "applied" || o.kind == "rejected") && o.patrollers >= 0 && o.window >= 1 && o.lease_ms >= 10;
+  return (o.mode == "rate" || o.mode == "spread" || o.mode == "observe") && (o.kind == "applied" || o.kind == "rejected" || o.kind == "cycle") && o.patrollers >= 0 && o.window >= 1 && o.lease_ms >= 10;
 }
 
 class Load {
@@ -133,6 +139,8 @@ class Load {
     LOAD_TRY(assignments_reader_, cd::Reader<cadre_Assignment>::create(*pp_, *assignments_topic_));
     LOAD_TRY(acks_reader_, cd::Reader<cadre_Ack>::create(*pp_, *acks_topic_));
     LOAD_TRY(event_writer_, cd::Writer<cadre_Event>::create(*pp_, *events_topic_, cd::profiles::sender_writer(source_)));
+    LOAD_TRY(achiever_writer_,
+             cd::Writer<cadre_Event>::create(*pp_, *events_topic_, cd::profiles::sender_writer(ach_source_)));
     LOAD_TRY(waitset_, cd::Waitset::create(*pp_));
     LOAD_TRY(assignments_cond_, cd::ReadCondition::create(assignments_reader_->handle()));
     LOAD_TRY(acks_cond_, cd::ReadCondition::create(acks_reader_->handle()));
@@ -179,8 +187,30 @@ class Load {
       }
       last_progress_ms_ = t;
     }
+    if (!ach_.unacked.empty() && t - ach_.last_progress_ms > 1000) {
+      for (auto& [seq, s] : ach_.unacked) {
+        if (auto ok = achiever_writer_->write(*s); !ok) return ok;
+      }
+      ach_.last_progress_ms = t;
+    }
     return {};
   }
+
+  // cycle: `achieved` for the PatrolAreas the patrollers were assigned, --window in flight.
+  cadre::Result<void> send_achieved() {
+    while (!to_achieve_.empty() && static_cast<std::int64_t>(ach_.next_seq - 1 - ach_.acked) < o_.window) {
+      const std::uint64_t goal = to_achieve_.front();
+      to_achieve_.pop_front();
+      wire::EventMessage m{wire::SenderId{ach_source_}, ach_.next_seq, reorg::GoalAchieved{reorg::GoalId{goal}}};
+      auto sample = wire::to_wire(m);
+      if (auto ok = achiever_writer_->write(*sample); !ok) return ok;
+      if (ach_.unacked.empty()) ach_.last_progress_ms = now_ms();
+      ach_.unacked.emplace(ach_.next_seq, std::move(sample));
+      ++ach_.next_seq;
+    }
+    return {};
+  }
+  std::uint64_t total_acked() const { return acked_ + ach_.acked; }
 
   // Pumps until pred() or the setup timeout.
   template <typename Pred>
@@ -253,24 +283,27 @@ class Load {
       while (static_cast<std::int64_t>(next_seq_ - 1 - acked_) < o_.window) {
         if (auto ok = send_patrol(divide); !ok) return ok;
       }
+      if (auto ok = send_achieved(); !ok) return ok;
       if (auto ok = pump(20); !ok) return ok;
       const std::int64_t t = now_ms();
       if (warm_mark < 0 && t >= warm_end) {
         warm_mark = t;
-        acked_at_warm = acked_;
-        last_second_acked = acked_;
+        acked_at_warm = total_acked();
+        last_second_acked = total_acked();
       }
       if (warm_mark >= 0 && t >= next_second) {
         ++second;
-        say(fmt::format("second {} acked {}", second, acked_ - last_second_acked));
-        last_second_acked = acked_;
+        say(fmt::format("second {} acked {}", second, total_acked() - last_second_acked));
+        last_second_acked = total_acked();
         next_second += 1000;
       }
       if (t >= end) {
         const double secs = static_cast<double>(t - warm_mark) / 1000.0;
-        const std::uint64_t n = acked_ - acked_at_warm;
-        say(fmt::format("result kind={} acked={} seconds={:.3f} rate={:.0f} acks_with_rejection={} goals={} epoch={} total_acked={}",
-                        o_.kind, n, secs, static_cast<double>(n) / secs, rejected_, held_.size(), epoch_, acked_));
+        const std::uint64_t n = total_acked() - acked_at_warm;
+        say(fmt::format("result kind={} acked={} seconds={:.3f} rate={:.0f} acks_with_rejection={} goals={} epoch={} "
+                        "total_acked={} achieved_acked={}",
+                        o_.kind, n, secs, static_cast<double>(n) / secs, rejected_ + ach_.rejected, held_.size(), epoch_,
+                        total_acked(), ach_.acked));
         return {};
       }
     }
@@ -362,6 +395,10 @@ class Load {
       epoch_ = m->epoch;
       if (observe_) say(fmt::format("{} assigned {} {} {}", now_us(), goal, m->assignment.agent.value(), m->epoch));
       held_[goal] = Held{m->assignment.agent.value(), m->goal_class.value()};
+      if (o_.kind == "cycle" && o_.mode == "rate" && m->goal_class.value() == "PatrolArea" &&
+          m->assignment.agent.value() != laptop_ && reported_.insert(goal).second) {
+        to_achieve_.push_back(goal);
+      }
     });
   }
 
@@ -369,6 +406,18 @@ class Load {
     (void)acks_reader_->for_each_taken([&](auto s) {
       if (!s.valid()) return;
       auto m = wire::from_wire(s.data());
+      if (m && m->source.value() == ach_source_ && m->applied > ach_.acked) {
+        if (m->rejected_seq > ach_.acked && ++ach_.rejected <= 3) {
+          say(fmt::format("rejected achieved {} {}", m->rejected_seq, m->rejected_reason));
+        }
+        ach_.acked = m->applied;
+        ach_.last_progress_ms = now_ms();
+        for (auto it = ach_.unacked.begin(); it != ach_.unacked.end() && it->first <= ach_.acked;) {
+          (void)achiever_writer_->unregister(*it->second);
+          it = ach_.unacked.erase(it);
+        }
+        return;
+      }
       if (!m || m->source.value() != source_ || m->applied <= acked_) return;
       if (m->rejected_seq > acked_) {
         ++rejected_;
@@ -394,6 +443,17 @@ class Load {
   std::optional<cd::Reader<cadre_Assignment>> assignments_reader_;
   std::optional<cd::Reader<cadre_Ack>> acks_reader_;
   std::optional<cd::Writer<cadre_Event>> event_writer_;
+  std::optional<cd::Writer<cadre_Event>> achiever_writer_;
+  std::string ach_source_ = "bridge/load-patrollers";
+  struct Sender {
+    std::uint64_t next_seq = 1;
+    std::uint64_t acked = 0;
+    std::uint64_t rejected = 0;
+    std::int64_t last_progress_ms = 0;
+    std::map<std::uint64_t, cd::OwnedSample<cadre_Event>> unacked;
+  } ach_;
+  std::deque<std::uint64_t> to_achieve_;
+  std::set<std::uint64_t> reported_;
   std::optional<cd::Waitset> waitset_;
   std::optional<cd::ReadCondition> assignments_cond_;
   std::optional<cd::ReadCondition> acks_cond_;

@@ -171,14 +171,21 @@ TEST_F(Topics, ReplicaStatusRoundTrips) {
   EXPECT_EQ(*got, m);
 }
 
-TEST_F(Topics, LogEntryRoundTrips) {
-  const LogEntry m{5, 2, Envelope{"bridge/patroller-1", 4, AppEvent{EventClassId{"identify"}, kParams, GoalId{7}}}};
-  auto got = round_trip<cadre_LogEntry>(kLogTopic, cadre_LogEntry_desc, profiles::queue_topic(),
+TEST_F(Topics, ALogBatchRoundTripsWithItsEntriesInOrder) {
+  const std::vector<LogEntry> m{
+      {5, 2, Envelope{"bridge/patroller-1", 4, AppEvent{EventClassId{"identify"}, kParams, GoalId{7}}}, false},
+      {6, 2, Envelope{"bridge/patroller-2", 9, GoalAchieved{GoalId{8}}}, true}};
+  auto got = round_trip<cadre_LogBatch>(kLogTopic, cadre_LogBatch_desc, profiles::queue_topic(),
                                         profiles::replica_writer("reorg-a", 10), m);
   ASSERT_TRUE(got);
-  EXPECT_EQ(got->index, 5u);
-  EXPECT_EQ(got->envelope.source, m.envelope.source);
-  EXPECT_EQ(std::get<AppEvent>(got->envelope.input).params, kParams);
+  ASSERT_EQ(got->size(), 2u);
+  EXPECT_EQ((*got)[0].index, 5u);
+  EXPECT_EQ((*got)[0].envelope.source, m[0].envelope.source);
+  EXPECT_EQ(std::get<AppEvent>((*got)[0].envelope.input).params, kParams);
+  EXPECT_FALSE((*got)[0].closes_batch);
+  EXPECT_EQ((*got)[1].index, 6u);
+  EXPECT_EQ(std::get<GoalAchieved>((*got)[1].envelope.input).goal, GoalId{8});
+  EXPECT_TRUE((*got)[1].closes_batch);
 }
 
 }  // namespace

@@ -534,6 +534,28 @@ TEST(WireMappingRejects, AnOversizedLogEntryInputBeforeParsingIt) {
   expect_rejected(from_wire(*s), ErrorCode::kTooLarge, "input is 16777217 bytes long");
 }
 
+TEST(WireMappingRejects, ALogBatchWithAGapOrAWrongFirstIndexOrNoEntries) {
+  const std::vector<LogEntry> entries{{7, 1, Envelope{"r1", 1, AgentLost{AgentId{"r1"}}}},
+                                      {8, 1, Envelope{"r1", 2, AgentLost{AgentId{"r2"}}}}};
+  auto ok = from_wire(*to_wire(std::span<const LogEntry>{entries}));
+  ASSERT_TRUE(ok) << ok.error().message;
+  EXPECT_EQ(ok->size(), 2u);
+  auto gap = to_wire(std::span<const LogEntry>{entries});
+  gap->entries._buffer[1].index = 9;
+  auto r = from_wire(*gap);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("entry 1 has index 9, expected 8"), std::string::npos) << r.error().message;
+  auto first = to_wire(std::span<const LogEntry>{entries});
+  first->first_index = 6;
+  EXPECT_FALSE(from_wire(*first));
+  auto empty = to_wire(std::span<const LogEntry>{entries});
+  empty->entries._length = 0;  // the buffer stays owned by the sample and is freed with it
+  auto e = from_wire(*empty);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().message.find("no entries"), std::string::npos);
+  empty->entries._length = 2;
+}
+
 TEST(WireMappingRejects, ALogEntryWithIndexZero) {
   auto s = to_wire(LogEntry{0, 1, Envelope{"r1", 1, AgentLost{AgentId{"r1"}}}});
   expect_rejected(from_wire(*s), ErrorCode::kInvalidInput, "index is 0");

@@ -772,15 +772,48 @@ Result<nlohmann::json> json_field(const char* s, std::string_view field, std::si
 }
 }  // namespace
 
+namespace {
+void fill(cadre_LogEntry& s, const LogEntry& e) {
+  s.index = e.index;
+  s.epoch = e.epoch;
+  s.source = dup(e.envelope.source);
+  s.seq = e.envelope.seq;
+  s.input = dup(encode(e.envelope.input).dump());
+  s.closes_batch = e.closes_batch;
+}
+}  // namespace
+
 OwnedSample<cadre_LogEntry> to_wire(const LogEntry& e) {
   OwnedSample<cadre_LogEntry> s{cadre_LogEntry_desc};
-  s->index = e.index;
-  s->epoch = e.epoch;
-  s->source = dup(e.envelope.source);
-  s->seq = e.envelope.seq;
-  s->input = dup(encode(e.envelope.input).dump());
-  s->closes_batch = e.closes_batch;
+  fill(*s, e);
   return s;
+}
+
+OwnedSample<cadre_LogBatch> to_wire(std::span<const LogEntry> entries) {
+  CADRE_EXPECTS(!entries.empty() && entries.size() <= kMaxLogBatch);
+  OwnedSample<cadre_LogBatch> s{cadre_LogBatch_desc};
+  s->first_index = entries.front().index;
+  alloc_seq<dds_sequence_cadre_LogEntry, cadre_LogEntry>(s->entries, entries.size());
+  for (std::size_t i = 0; i < entries.size(); ++i) fill(s->entries._buffer[i], entries[i]);
+  return s;
+}
+
+Result<std::vector<LogEntry>> from_wire(const cadre_LogBatch& w) {
+  const std::string head = fmt::format("log batch {}", w.first_index);
+  CADRE_WIRE_CHECK(seq_shape(w.entries, "entries", kMaxLogBatch), head);
+  if (w.entries._length == 0) return fail(ErrorCode::kInvalidInput, "{}: no entries", head);
+  std::vector<LogEntry> out;
+  out.reserve(w.entries._length);
+  for (std::uint32_t i = 0; i < w.entries._length; ++i) {
+    auto e = from_wire(w.entries._buffer[i]);
+    if (!e) return fail(e.error().code, "{}: {}", head, e.error().message);
+    if (e->index != w.first_index + i) {
+      return fail(ErrorCode::kInvalidInput, "{}: entry {} has index {}, expected {}", head, i, e->index,
+                  w.first_index + i);
+    }
+    out.push_back(std::move(*e));
+  }
+  return out;
 }
 
 Result<LogEntry> from_wire(const cadre_LogEntry& w) {

@@ -6,6 +6,7 @@
 #include <deque>
 #include <cstdio>
 #include <set>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -55,14 +56,14 @@ struct ReorgNode::Impl {
   std::optional<cd::Topic<cadre_Assignment>> assignments_topic;
   std::optional<cd::Topic<cadre_Ack>> acks_topic;
   std::optional<cd::Topic<cadre_ReplicaStatus>> replicas_topic;
-  std::optional<cd::Topic<cadre_LogEntry>> log_topic;
+  std::optional<cd::Topic<cadre_LogBatch>> log_topic;
   std::optional<cd::Topic<cadre_Snapshot>> snapshots_topic;
 
   std::optional<cd::Reader<cadre_AgentState>> agents_reader;
   std::optional<cd::Reader<cadre_Event>> events_reader;
   std::optional<cd::Reader<cadre_OperatorCommand>> commands_reader;
   std::optional<cd::Reader<cadre_ReplicaStatus>> replicas_reader;
-  std::optional<cd::Reader<cadre_LogEntry>> log_reader;
+  std::optional<cd::Reader<cadre_LogBatch>> log_reader;
   std::optional<cd::Reader<cadre_Snapshot>> snapshots_reader;
   // Goals, assignments, acks and snapshots are written only by the primary, through writers it
   // creates when it takes over, with ownership strength = its epoch: the newest primary always
@@ -71,7 +72,7 @@ struct ReorgNode::Impl {
   std::optional<cd::Writer<cadre_Assignment>> assignments_writer;
   std::optional<cd::Writer<cadre_Ack>> acks_writer;
   std::optional<cd::Writer<cadre_ReplicaStatus>> status_writer;
-  std::optional<cd::Writer<cadre_LogEntry>> log_writer;
+  std::optional<cd::Writer<cadre_LogBatch>> log_writer;
   std::optional<cd::Writer<cadre_Snapshot>> snapshots_writer;
   std::uint64_t owned_epoch = 0;  // the epoch the owned writers were created for (0: none)
   bool owned_written = false;     // they have written (this replica was primary with them)
@@ -91,7 +92,8 @@ struct ReorgNode::Impl {
   static constexpr std::size_t kMaxInputsPerStep = 8192;
   std::size_t inputs_per_step = kMinInputsPerStep;
   std::optional<wire::SnapshotMessage> pending_snapshot;  // the newest from a primary
-  std::deque<std::uint64_t> written_log;             // log instances this primary still maintains
+  std::map<std::uint64_t, std::uint64_t> written_log;  // log batches this primary still maintains: first -> last index
+  std::uint64_t written_entries = 0;                   // entries in them
   std::int64_t last_snapshot_sent_ms = -1000000;
   std::optional<wire::ReplicaStatusMessage> last_status;
   std::int64_t last_assert_ms = 0;
@@ -197,7 +199,7 @@ Result<void> ReorgNode::Impl::create_entities() {
                                                                            cadre_ReplicaStatus_desc,
                                                                            cd::profiles::state_topic()));
   CADRE_TRY_EMPLACE(log_topic,
-                    cd::Topic<cadre_LogEntry>::create(p, cd::kLogTopic, cadre_LogEntry_desc, cd::profiles::queue_topic()));
+                    cd::Topic<cadre_LogBatch>::create(p, cd::kLogTopic, cadre_LogBatch_desc, cd::profiles::queue_topic()));
   CADRE_TRY_EMPLACE(snapshots_topic, cd::Topic<cadre_Snapshot>::create(p, cd::kSnapshotsTopic, cadre_Snapshot_desc,
                                                                        cd::profiles::owned_topic()));
 
@@ -215,10 +217,10 @@ Result<void> ReorgNode::Impl::create_entities() {
     if (!t) return fail(t.error().code, "replicas liveliness: {}", t.error().message);
     replicas_liveness = std::move(*t);
   }
-  CADRE_TRY_EMPLACE(log_reader, cd::Reader<cadre_LogEntry>::create(p, *log_topic));
+  CADRE_TRY_EMPLACE(log_reader, cd::Reader<cadre_LogBatch>::create(p, *log_topic));
   CADRE_TRY_EMPLACE(snapshots_reader, cd::Reader<cadre_Snapshot>::create(p, *snapshots_topic));
 
-  CADRE_TRY_EMPLACE(log_writer, cd::Writer<cadre_LogEntry>::create(p, *log_topic,
+  CADRE_TRY_EMPLACE(log_writer, cd::Writer<cadre_LogBatch>::create(p, *log_topic,
                                                                     cd::profiles::sender_writer("reorgd/" + config.replica_id)));
   CADRE_TRY_EMPLACE(status_writer, cd::Writer<cadre_ReplicaStatus>::create(
                                        p, *replicas_topic, cd::profiles::liveliness_writer(config.replica_id, lease)));
@@ -333,18 +335,20 @@ void ReorgNode::Impl::take_replicas() {
 void ReorgNode::Impl::take_log() {
   auto drained = log_reader->for_each_taken([&](auto s) {
     if (!s.valid()) return;
-    auto e = wire::from_wire(s.data());
-    if (!e) {
-      log(fmt::format("ignored log entry {}: {}", s->index, e.error().message));
+    auto batch = wire::from_wire(s.data());
+    if (!batch) {
+      log(fmt::format("ignored log batch {}: {}", s->first_index, batch.error().message));
       return;
     }
-    if (e->index <= service->log().last_index()) return;
-    // Of two entries for one index (an old primary's and its successor's), the newer epoch's.
-    auto it = pending_entries.find(e->index);
-    if (it == pending_entries.end()) {
-      pending_entries.emplace(e->index, std::move(*e));
-    } else if (e->epoch > it->second.epoch) {
-      it->second = std::move(*e);
+    for (LogEntry& e : *batch) {
+      if (e.index <= service->log().last_index()) continue;
+      // Of two entries for one index (an old primary's and its successor's), the newer epoch's.
+      auto it = pending_entries.find(e.index);
+      if (it == pending_entries.end()) {
+        pending_entries.emplace(e.index, std::move(e));
+      } else if (e.epoch > it->second.epoch) {
+        it->second = std::move(e);
+      }
     }
     // Bounded: a backup this far behind installs a snapshot instead.
     while (pending_entries.size() > kKeptLogInstances * 2) pending_entries.erase(pending_entries.begin());
@@ -378,19 +382,19 @@ Result<void> ReorgNode::Impl::forget_replicated_log() {
     if (v.alive && !v.primary && !v.needs_snapshot) everyone = std::min(everyone, v.last_index);
   }
   while (!written_log.empty() &&
-         (written_log.front() <= everyone || written_log.size() > kKeptLogInstances)) {
+         (written_log.begin()->second <= everyone || written_entries > kKeptLogInstances)) {
     if (auto ok = unregister_oldest_log(); !ok) return ok;
   }
   return {};
 }
 
 Result<void> ReorgNode::Impl::unregister_oldest_log() {
-  cd::OwnedSample<cadre_LogEntry> key{cadre_LogEntry_desc};
-  key->index = written_log.front();
-  key->source = dds_string_dup("");  // only the key matters; nothing may be NULL
-  key->input = dds_string_dup("");
+  cd::OwnedSample<cadre_LogBatch> key{cadre_LogBatch_desc};  // only the key matters
+  const auto oldest = written_log.begin();
+  key->first_index = oldest->first;
   if (auto ok = log_writer->unregister(*key); !ok) return ok;
-  written_log.pop_front();
+  written_entries -= oldest->second - oldest->first + 1;
+  written_log.erase(oldest);
   return {};
 }
 
@@ -473,10 +477,21 @@ Result<void> ReorgNode::Impl::publish(const ServiceOutput& out) {
                                             wire::ReplicaId{config.replica_id}, a.rejected_seq, a.reason});
     if (auto ok = acks_writer->write(*w); !ok) return ok;
   }
-  for (const LogEntry& e : out.replicate) {
-    auto w = wire::to_wire(e);
+  // The step's entries in batches of at most kMaxLogBatch: one write each. (Entries re-sent to
+  // a lagging backup may overlap earlier batches; readers take each index once.)
+  const std::span<const LogEntry> entries{out.replicate};
+  for (std::size_t from = 0; from < entries.size(); from += wire::kMaxLogBatch) {
+    const auto chunk = entries.subspan(from, std::min(wire::kMaxLogBatch, entries.size() - from));
+    auto w = wire::to_wire(chunk);
     if (auto ok = log_writer->write(*w); !ok) return ok;
-    if (written_log.empty() || e.index > written_log.back()) written_log.push_back(e.index);
+    const std::uint64_t first = chunk.front().index;
+    const std::uint64_t last = chunk.back().index;
+    auto [it, fresh] = written_log.try_emplace(first, last);
+    if (!fresh) {
+      written_entries -= it->second - it->first + 1;
+      it->second = last;
+    }
+    written_entries += last - first + 1;
   }
   if (out.send_snapshot) {
     if (auto ok = send_snapshot(); !ok) return ok;

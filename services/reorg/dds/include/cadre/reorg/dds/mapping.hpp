@@ -29,6 +29,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <variant>
 #include <vector>
@@ -219,6 +220,11 @@ struct ReplicaStatusMessage {
 // validates it) after checking the entry's own fields and the payload size (kMaxInputJson).
 [[nodiscard]] OwnedSample<cadre_LogEntry> to_wire(const LogEntry& e);
 [[nodiscard]] Result<LogEntry> from_wire(const cadre_LogEntry& w);
+// A batch: 1 to kMaxLogBatch entries with consecutive indices; from_wire checks that (and
+// first_index) and each entry as above.
+inline constexpr std::size_t kMaxLogBatch = 1024;
+[[nodiscard]] OwnedSample<cadre_LogBatch> to_wire(std::span<const LogEntry> entries);
+[[nodiscard]] Result<std::vector<LogEntry>> from_wire(const cadre_LogBatch& w);
 
 struct SnapshotMessage {
   ReplicaId from;  // the primary that took it
