@@ -1,12 +1,14 @@
 #include "cadre/reorg/dds/reorg_node.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <climits>
 #include <deque>
 #include <cstdio>
 #include <set>
 #include <span>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -33,6 +35,11 @@ using std::chrono::milliseconds;
 namespace {
 
 constexpr dds_attach_t kDataToken = 1;
+
+// The liveliness thread's clock (not NodeConfig::clock, which a test may drive from its thread).
+std::int64_t steady_ms() {
+  return std::chrono::duration_cast<milliseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 constexpr dds_attach_t kLivenessToken = 2;
 
 template <typename T>
@@ -127,7 +134,38 @@ struct ReorgNode::Impl {
   std::uint64_t snapshot_index = 0;
   Result<void> maybe_snapshot();
   Result<void> publish_status(bool force);
+  Result<void> keep_alive();
+
+  // Liveliness is asserted by a thread of its own every lease/5 while the main loop has made
+  // progress (keep_alive) within the last 2 x lease: a replica in a long step on a loaded machine
+  // is not declared dead, and a hung loop still is (within 3 x lease); kill -9 and SIGSTOP stop
+  // the thread too. The main loop also asserts between its phases.
+  std::atomic<std::int64_t> progress_ms{0};
+  std::atomic<bool> stop_liveliness{false};
+  std::thread liveliness_thread;
+  void start_liveliness_thread();
+  void stop_liveliness_thread();
 };
+
+void ReorgNode::Impl::start_liveliness_thread() {
+  progress_ms.store(steady_ms());
+  stop_liveliness.store(false);
+  liveliness_thread = std::thread([this] {
+    const dds_entity_t pp = participant->handle();
+    const std::int64_t gate = 2 * config.lease_ms;
+    while (!stop_liveliness.load()) {
+      if (steady_ms() - progress_ms.load() < gate) (void)dds_assert_liveliness(pp);
+      for (std::int64_t slept = 0; slept < period_ms() && !stop_liveliness.load(); slept += 5) {
+        std::this_thread::sleep_for(milliseconds{5});
+      }
+    }
+  });
+}
+
+void ReorgNode::Impl::stop_liveliness_thread() {
+  stop_liveliness.store(true);
+  if (liveliness_thread.joinable()) liveliness_thread.join();
+}
 
 Result<void> ReorgNode::Impl::recover_or_start() {
   auto j = SqliteJournal::open(config.journal_path);
@@ -539,6 +577,7 @@ Result<void> ReorgNode::configure(NodeConfig config) {
     return ok;
   }
   impl_->configured = true;
+  impl_->start_liveliness_thread();
   return impl_->publish_status(true);
 }
 
@@ -547,6 +586,7 @@ Result<void> ReorgNode::iterate() {
   if (!n.configured) return fail(ErrorCode::kConflict, "ReorgNode: not configured");
   auto fired = n.waitset->wait(milliseconds{n.period_ms()});
   if (!fired) return fail(fired.error().code, "waitset: {}", fired.error().message);
+  n.progress_ms.store(steady_ms());
 
   n.take_agents();
   ServiceStep in;
@@ -568,7 +608,9 @@ Result<void> ReorgNode::iterate() {
   // A backup replays the primary's entries in index order, without gaps. They stay pending until
   // the service has them: one waiting for a snapshot replays the ones after it afterwards.
   std::uint64_t next = n.service->log().last_index() + 1;
-  for (auto it = n.pending_entries.lower_bound(next); it != n.pending_entries.end() && it->first == next; ++it) {
+  // As many as the primary would step at once (inputs_per_step), so that a step stays short.
+  for (auto it = n.pending_entries.lower_bound(next);
+       it != n.pending_entries.end() && it->first == next && in.entries.size() < n.inputs_per_step; ++it) {
     in.entries.push_back(it->second);
     ++next;
   }
@@ -591,7 +633,7 @@ Result<void> ReorgNode::iterate() {
   const std::int64_t took = n.now() - step_start;
   if (took * 4 > n.config.lease_ms) {
     n.inputs_per_step = std::max(Impl::kMinInputsPerStep, n.inputs_per_step / 2);
-  } else if (batch == n.inputs_per_step && took * 10 < n.config.lease_ms) {
+  } else if ((batch == n.inputs_per_step || in.entries.size() == n.inputs_per_step) && took * 10 < n.config.lease_ms) {
     n.inputs_per_step = std::min(Impl::kMaxInputsPerStep, n.inputs_per_step * 2);
   }
   n.pending_entries.erase(n.pending_entries.begin(), n.pending_entries.upper_bound(n.service->log().last_index()));
@@ -600,6 +642,7 @@ Result<void> ReorgNode::iterate() {
   } else {
     n.inbox.clear();  // a backup orders nothing; the senders resend to the primary
   }
+  if (auto ok = n.keep_alive(); !ok) return ok;
   for (const std::string& line : out->log) n.log(line);
   for (const Notice& notice : out->notices) {
     n.log(fmt::format("notice {} ({}): {}", notice.on, notice.action, notice.text));
@@ -627,13 +670,20 @@ Result<void> ReorgNode::iterate() {
       if (auto ok = n.open_owned(predicted); !ok) return ok;
     }
   }
+  if (auto ok = n.keep_alive(); !ok) return ok;
   if (auto ok = n.maybe_snapshot(); !ok) return ok;
   if (auto ok = n.publish_status(false); !ok) return ok;
-  const std::int64_t t = n.now();
-  if (t - n.last_assert_ms >= n.period_ms()) {
-    if (auto ok = n.participant->assert_liveliness(); !ok) return ok;
-    n.last_assert_ms = t;
-  }
+  return n.keep_alive();
+}
+
+// Liveliness is asserted between the phases of an iteration (step, publish, journal snapshot)
+// whenever lease/5 has passed, so that no single long phase of a loaded replica lets it lapse.
+Result<void> ReorgNode::Impl::keep_alive() {
+  const std::int64_t t = now();
+  progress_ms.store(steady_ms());
+  if (t - last_assert_ms < period_ms()) return {};
+  if (auto ok = participant->assert_liveliness(); !ok) return ok;
+  last_assert_ms = t;
   return {};
 }
 
@@ -647,6 +697,7 @@ Result<void> ReorgNode::run(const std::atomic<bool>& stop, const std::function<v
 
 void ReorgNode::shutdown() {
   Impl& n = *impl_;
+  n.stop_liveliness_thread();  // before the participant it asserts
   n.waitset.reset();
   n.conditions.clear();
   n.agents_liveness.reset();  // before the participant
