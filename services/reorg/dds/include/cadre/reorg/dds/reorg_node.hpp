@@ -24,12 +24,15 @@
 // but a take-over writes everything), and a stale primary cannot hold ownership.
 // An agent is alive while it has a valid announced state and its writer's liveliness is held.
 // Log lines and notices go to `log` (stderr by default), one line each.
-// Replication: the primary publishes its new log entries on cadre/log (unregistering each once
-// every live backup has it, or once 4096 newer ones exist) and a backup feeds the entries it
-// takes to the service in index order. A backup that lags beyond the primary's tail, or that
-// stepped down after a partition (ReplicaStatus.needs_snapshot), gets the primary's snapshot on
-// cadre/snapshots (at most one per lease/5) and installs it. At most 32 inputs are stepped per
-// iteration (the rest wait, in order), so one iteration stays well inside the lease.
+// Replication: the primary publishes each step's new log entries as one cadre/log LogBatch
+// (unregistering each batch once every live backup has it, or once 4096 newer entries exist) and
+// a backup feeds the entries it takes to the service in index order. A backup that lags beyond
+// the primary's tail, or that stepped down after a partition (ReplicaStatus.needs_snapshot), gets
+// the primary's snapshot on cadre/snapshots (at most one per lease/5) and installs it. Each
+// iteration steps 32-8192 inputs (one batch; the rest wait, in order), adapted so that it takes
+// at most about lease/4.
+// Liveliness: asserted between the phases of an iteration, and by a thread of its own every
+// lease/5 while the loop has progressed within 2 x lease (a hung loop is still found).
 // Thread-safety: one thread calls configure/run/shutdown; `stop` may be set from anywhere.
 #pragma once
 
