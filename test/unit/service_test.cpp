@@ -138,22 +138,29 @@ TEST(ReorgService, BadInputIsRejectedWithALoggedReasonAndChangesNothingElse) {
   EXPECT_EQ(after.dump(), before);
 }
 
-TEST(ReorgService, OneStepIsOneBatchAndItsLastEntryClosesItForTheBackups) {
-  Replica a{"a", 10};
-  Replica b{"b", 5};
-  auto agents = std::vector<Agent>{laptop(), robot("r1"), robot("r2")};
+// a becomes primary; b follows it, asks for its snapshot and installs it. a's first output.
+std::optional<ServiceOutput> primary_with_backup(Replica& a, Replica& b, const std::vector<Agent>& agents) {
   boot(a, agents);
   boot(b, agents);
   ServiceStep sa = with_agents(1000, agents);
   sa.peers = {b.svc.status()};
-  ASSERT_TRUE(a.svc.step(sa));
+  auto oa = a.svc.step(sa);
+  if (!oa || !oa->primary) return std::nullopt;
+  // b sees a primary it has not followed: it asks for a snapshot and installs it first.
   ServiceStep first = with_agents(1000, agents);
   first.peers = {a.svc.status()};
-  ASSERT_TRUE(b.svc.step(first));
+  if (!b.svc.step(first) || !b.svc.status().needs_snapshot) return std::nullopt;
   first.snapshot = a.svc.log().snapshot();
   first.snapshot_epoch = a.svc.epoch();
-  ASSERT_TRUE(b.svc.step(first));
-  ASSERT_FALSE(b.svc.status().needs_snapshot);
+  if (!b.svc.step(first) || b.svc.status().needs_snapshot) return std::nullopt;
+  return std::move(*oa);
+}
+
+TEST(ReorgService, OneStepIsOneBatchAndItsLastEntryClosesItForTheBackups) {
+  Replica a{"a", 10};
+  Replica b{"b", 5};
+  auto agents = std::vector<Agent>{laptop(), robot("r1"), robot("r2")};
+  ASSERT_TRUE(primary_with_backup(a, b, agents));
 
   ServiceStep ev = with_agents(1010, agents);
   ev.peers = {b.svc.status()};
@@ -184,21 +191,8 @@ TEST(ReorgService, BackupHoldsThePrimarysStateAndTakesOverWithoutLosingAnything)
   Replica a{"a", 10};
   Replica b{"b", 5};
   auto agents = std::vector<Agent>{laptop(), robot("r1"), robot("r2")};
-  boot(a, agents);
-  boot(b, agents);
-  ServiceStep sa = with_agents(1000, agents);
-  sa.peers = {b.svc.status()};
-  auto oa = a.svc.step(sa);
-  ASSERT_TRUE(oa && oa->primary);
-  // b sees a primary it has not followed: it asks for a snapshot and installs it first.
-  ServiceStep first = with_agents(1000, agents);
-  first.peers = {a.svc.status()};
-  ASSERT_TRUE(b.svc.step(first));
-  ASSERT_TRUE(b.svc.status().needs_snapshot);
-  first.snapshot = a.svc.log().snapshot();
-  first.snapshot_epoch = a.svc.epoch();
-  ASSERT_TRUE(b.svc.step(first));
-  ASSERT_FALSE(b.svc.status().needs_snapshot);
+  auto oa = primary_with_backup(a, b, agents);
+  ASSERT_TRUE(oa);
   for (int i = 1; i <= 3; ++i) {
     ServiceStep ev = with_agents(1000 + 10 * i, agents);
     ev.envelopes = {{"bridge/laptop", static_cast<std::uint64_t>(i), AppEvent{EventClassId{"go"}, {{"n", std::int64_t{i}}}, GoalId{2}}}};
