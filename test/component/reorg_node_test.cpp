@@ -2,12 +2,16 @@
 // agent announced by the test gets the initial goal; bad samples (an unknown agent type,
 // possesses outside [0, 1], an unknown event class or goal, an oversized string, a duplicated
 // sequence number) are rejected with a logged reason or an ack that names it, and change nothing
-// else. The node runs in a thread; the test side asserts its own liveliness while it waits.
+// else; a replica whose loop hangs loses its liveliness (its liveliness thread stops asserting) and
+// regains it when the loop goes on. The node runs in a thread; the test side asserts its own
+// liveliness while it waits.
 #include <atomic>
 #include <mutex>
 #include <thread>
 
+#include "cadre/dds/liveliness.hpp"
 #include "cadre/dds/profiles.hpp"
+#include "cadre/dds/reader.hpp"
 #include "cadre/dds/writer.hpp"
 #include "cadre/reorg/config/loader.hpp"
 #include "cadre/reorg/dds/mapping.hpp"
@@ -42,7 +46,12 @@ class ReorgNodeTest : public ::testing::Test {
       log_.push_back(line);
     };
     ASSERT_TRUE(node_.configure(std::move(c)));
-    runner_ = std::thread{[this] { run_result_ = node_.run(stop_).has_value(); }};
+    // hang_ holds the node's loop after an iteration, as a deadlocked or stuck loop would.
+    runner_ = std::thread{[this] {
+      run_result_ = node_.run(stop_, [this] {
+        while (hang_.load() && !stop_.load()) std::this_thread::sleep_for(10ms);
+      }).has_value();
+    }};
 
     auto pp = dds::Participant::create(domain_, named("reorg-node-test"));
     ASSERT_TRUE(pp) << pp.error().message;
@@ -70,6 +79,7 @@ class ReorgNodeTest : public ::testing::Test {
     ws_.emplace(std::move(*ws));
   }
   void TearDown() override {
+    hang_.store(false);
     stop_.store(true);
     if (runner_.joinable()) runner_.join();
     EXPECT_TRUE(run_result_) << "the node's loop failed";
@@ -128,6 +138,7 @@ class ReorgNodeTest : public ::testing::Test {
   std::string dir_;
   reorg::node::ReorgNode node_;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> hang_{false};
   bool run_result_ = true;
   std::thread runner_;
   std::mutex mu_;
@@ -163,6 +174,32 @@ TEST_F(ReorgNodeTest, AnAnnouncedLaptopGetsTheInitialGoalFromTheNewPrimary) {
   EXPECT_EQ(a.assignment.agent.value(), "laptop");
   EXPECT_EQ(a.epoch, reorg::next_epoch(0, 10));
   EXPECT_TRUE(node_.primary());
+}
+
+TEST_F(ReorgNodeTest, AReplicaWhoseLoopHangsLosesItsLivelinessAndRegainsItWhenItGoesOn) {
+  auto rt = dds::Topic<cadre_ReplicaStatus>::create(*pp_, dds::kReplicasTopic, cadre_ReplicaStatus_desc,
+                                                    dds::profiles::state_topic());
+  ASSERT_TRUE(rt) << rt.error().message;
+  auto rr = dds::Reader<cadre_ReplicaStatus>::create(*pp_, *rt);
+  ASSERT_TRUE(rr) << rr.error().message;
+  auto tracker = dds::LivelinessTracker::attach(*pp_, rr->handle());
+  ASSERT_TRUE(tracker) << tracker.error().message;
+  auto watch = [&](const std::function<bool()>& pred) {
+    return pump([&] {
+      (void)(*tracker)->poll();
+      (void)rr->for_each_taken([&](auto s) {
+        if (s.valid() && s->replica_id != nullptr) (*tracker)->note_sample(s.publication_handle(), s->replica_id);
+      });
+      return pred();
+    });
+  };
+  ASSERT_TRUE(watch([&] { return (*tracker)->is_alive("r1"); })) << log_text();
+  hang_.store(true);
+  // Its liveliness thread asserts only while the loop has progressed within 2 x lease (1 s): the
+  // hung replica is lost within about 3 x lease, well inside the wait's bound.
+  EXPECT_TRUE(watch([&] { return !(*tracker)->is_alive("r1"); })) << "a hung loop must be found";
+  hang_.store(false);
+  EXPECT_TRUE(watch([&] { return (*tracker)->is_alive("r1"); })) << "and found alive again when it goes on";
 }
 
 TEST_F(ReorgNodeTest, BadSamplesAreRejectedWithAReasonAndChangeNothingElse) {
