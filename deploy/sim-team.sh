@@ -20,7 +20,8 @@ domain=$(( 100 + $$ % 100 ))
 port=$(( 30000 + $$ % 1000 * 8 ))
 org="$here/config/organizations/ied.yaml"
 pids=()
-cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
+# Also every other child (the `tail -F` of each follow pipeline outlives the rest of its pipeline).
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; pkill -P $$ 2>/dev/null || true; wait 2>/dev/null || true; }
 trap cleanup EXIT
 t0=$(date +%s)
 say() { printf '%5ss  %s\n' "$(( $(date +%s) - t0 ))" "$*"; }
