@@ -148,6 +148,31 @@ TEST(SqliteJournal, UnopenablePathAndCorruptDocumentAreErrors) {
   EXPECT_NE(r.error().message.find("entry 1"), std::string::npos);
 }
 
+// The journal's document of an entry is the same with or without the input's JSON text kept
+// from intake or the wire (encode_text puts the kept text in instead of encoding the input again).
+TEST(JournalCodec, EntryTextIsTheEncodedDocumentWhetherTheInputTextIsKeptOrNot) {
+  ReplicaLog log = started();
+  auto r = log.submit({"bridge/\"r1\"", 1, AppEvent{EventClassId{"go"}, {{"n", std::int64_t{7}}}, GoalId{2}}}, 3);
+  ASSERT_EQ(r.logged.size(), 1U);
+  LogEntry kept = r.logged.front();
+  EXPECT_FALSE(kept.input_json.empty()) << "intake encodes the input once";
+  LogEntry bare = kept;
+  bare.input_json.clear();
+  bare.closes_batch = !kept.closes_batch;
+  kept.closes_batch = bare.closes_batch;
+  EXPECT_EQ(encode_text(kept), encode(kept).dump());
+  EXPECT_EQ(encode_text(bare), encode(bare).dump());
+  auto back = decode_log_entry(nlohmann::json::parse(encode_text(kept)));
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(back->envelope.source, kept.envelope.source);
+  EXPECT_EQ(back->index, kept.index);
+  EXPECT_EQ(back->epoch, 3U);
+  EXPECT_EQ(encode(back->envelope.input), encode(kept.envelope.input));
+  // The kept text is what is written, as it is: a replica journals what it received.
+  bare.input_json = R"({"kind": "agent_lost", "agent": "r9"})";
+  EXPECT_NE(encode_text(bare).find(bare.input_json), std::string::npos);
+}
+
 TEST(MemoryJournal, InjectedFailureIsReportedOnce) {
   MemoryJournal j;
   ReplicaLog log = started();

@@ -272,6 +272,45 @@ struct Pair {
   }
 };
 
+// What a backup is behind by is taken to be in flight until its index has stood still for
+// resend_after_ms: then the entries it lacks are sent again, and again after each further such
+// interval. (Re-sending at every step had each entry sent and decoded two or three times.)
+TEST(ReorgService, ALaggingBackupGetsTheEntriesItLacksAgainOnlyOnceItsIndexStandsStill) {
+  Pair p;  // b reported index 0 at t = 1000
+  ReplicaView behind = p.b.svc.status();
+  ASSERT_GT(p.a.svc.log().last_index(), 0u);
+  auto step_at = [&](std::int64_t now, std::uint64_t seq, const ReplicaView& peer) {
+    ServiceStep ev = go_event(now, p.agents, seq);
+    ev.peers = {peer};
+    auto o = p.a.svc.step(ev);
+    EXPECT_TRUE(o);
+    return o ? o->replicate : std::vector<LogEntry>{};
+  };
+  auto sent = step_at(1100, 1, behind);
+  ASSERT_FALSE(sent.empty());
+  EXPECT_GT(sent.front().index, 1u) << "sent again although b's index stood still for only 100 ms";
+  EXPECT_EQ(sent.back().index, p.a.svc.log().last_index());
+  sent = step_at(1250, 2, behind);  // 250 ms still: everything after b's index 0
+  ASSERT_FALSE(sent.empty());
+  EXPECT_EQ(sent.front().index, 1u);
+  EXPECT_EQ(sent.back().index, p.a.svc.log().last_index());
+  sent = step_at(1300, 3, behind);  // sent again 50 ms ago: only the new entry
+  ASSERT_FALSE(sent.empty());
+  EXPECT_GT(sent.front().index, 1u);
+  sent = step_at(1500, 4, behind);  // another 250 ms: again
+  ASSERT_FALSE(sent.empty());
+  EXPECT_EQ(sent.front().index, 1u);
+  // A backup whose index moves, one entry behind at every step, is never sent anything twice.
+  ReplicaView moving = behind;
+  for (std::uint64_t seq = 5; seq <= 12; ++seq) {
+    const std::uint64_t before = p.a.svc.log().last_index();
+    moving.last_index = before - 1;
+    sent = step_at(1500 + 100 * static_cast<std::int64_t>(seq), seq, moving);
+    ASSERT_FALSE(sent.empty());
+    EXPECT_GT(sent.front().index, before) << seq;
+  }
+}
+
 TEST(ReorgService, AnAckWaitsUntilEveryLiveBackupHasTheEntry) {
   Pair p;
   ServiceStep ev = go_event(1100, p.agents, 1);

@@ -1,10 +1,18 @@
 #include "cadre/reorg/journal.hpp"
 
+#include <fmt/format.h>
+
 #include "cadre/reorg/codec.hpp"
 
 namespace cadre::reorg {
 
 using nlohmann::json;
+
+std::string encode_text(const LogEntry& e) {
+  // The same document as encode(e).dump(), with the input's JSON text put in as it is.
+  return fmt::format(R"({{"closes_batch":{},"epoch":{},"index":{},"input":{},"seq":{},"source":{}}})", e.closes_batch,
+                     e.epoch, e.index, input_json(e), e.envelope.seq, json(e.envelope.source).dump());
+}
 
 json encode(const LogEntry& e) {
   return {{"index", e.index}, {"epoch", e.epoch}, {"source", e.envelope.source}, {"seq", e.envelope.seq},

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <tuple>
 
+#include "cadre/reorg/codec.hpp"
+
 namespace cadre::reorg {
 
 namespace {
@@ -19,6 +21,10 @@ std::string_view to_string(Intake i) {
     case Intake::kRefused: return "refused";
   }
   return "?";
+}
+
+std::string input_json(const LogEntry& e) {
+  return e.input_json.empty() ? encode(e.envelope.input).dump() : e.input_json;
 }
 
 ReplicaLog::ReplicaLog(ControlComponent control) : control_(std::move(control)) {}
@@ -90,7 +96,7 @@ IntakeResult ReplicaLog::submit(const Envelope& e, std::uint64_t epoch) {
   Envelope next = e;
   bool first = true;
   while (true) {
-    LogEntry entry{last_index_ + 1, epoch, next, !in_batch_};
+    LogEntry entry{last_index_ + 1, epoch, next, !in_batch_, encode(next.input).dump()};
     std::string reason;
     StepReport report = apply_entry(entry, &reason);
     if (first) {
@@ -126,6 +132,10 @@ Result<StepReport> ReplicaLog::replay(const LogEntry& e) {
     std::erase_if(it->second, [&](const auto& kv) { return kv.first <= e.envelope.seq; });
   }
   return report;
+}
+
+bool ReplicaLog::holds_entries_after(std::uint64_t index) const {
+  return index >= last_index_ || (!tail_.empty() && tail_.front().index <= index + 1);
 }
 
 std::vector<LogEntry> ReplicaLog::entries_after(std::uint64_t index) const {

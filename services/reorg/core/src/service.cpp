@@ -174,17 +174,26 @@ Result<void> ReorgService::as_primary(const ServiceStep& in, ServiceOutput& out)
   // Backups that lag beyond what the tail holds, or whose log diverged, need the whole state.
   for (const auto& p : in.peers) {
     if (!p.alive || p.primary) continue;
-    if (p.needs_snapshot ||
-        (p.last_index < log_.last_index() && log_.entries_after(p.last_index).empty())) {
-      out.send_snapshot = true;
-    }
+    if (p.needs_snapshot || !log_.holds_entries_after(p.last_index)) out.send_snapshot = true;
   }
   if (!out.send_snapshot) {
-    std::uint64_t lagging = log_.last_index();
-    for (const auto& p : in.peers) {
-      if (p.alive && !p.primary) lagging = std::min(lagging, p.last_index);
-    }
+    // A backup behind what this step sends is usually only behind what is in flight to it: it is
+    // sent the entries it lacks again only when its index has stood still for resend_after_ms.
+    // (Sending them again at every step had each entry sent and decoded two or three times.)
     const std::uint64_t first_new = out.replicate.empty() ? log_.last_index() : out.replicate.front().index - 1;
+    std::uint64_t lagging = first_new;
+    for (const auto& p : in.peers) {
+      if (!p.alive || p.primary) {
+        standstill_.erase(p.id);
+        continue;
+      }
+      auto [it, fresh] = standstill_.try_emplace(p.id, Standstill{p.last_index, in.now_ms});
+      if (!fresh && it->second.index != p.last_index) it->second = {p.last_index, in.now_ms};
+      if (p.last_index < first_new && in.now_ms - it->second.since_ms >= config_.resend_after_ms) {
+        lagging = std::min(lagging, p.last_index);
+        it->second.since_ms = in.now_ms;
+      }
+    }
     if (lagging < first_new) out.replicate = log_.entries_after(lagging);
   }
   publish_changes(out, report, out.took_over);

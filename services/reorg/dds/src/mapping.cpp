@@ -778,7 +778,7 @@ void fill(cadre_LogEntry& s, const LogEntry& e) {
   s.epoch = e.epoch;
   s.source = dup(e.envelope.source);
   s.seq = e.envelope.seq;
-  s.input = dup(encode(e.envelope.input).dump());
+  s.input = dup(input_json(e));
   s.closes_batch = e.closes_batch;
 }
 }  // namespace
@@ -824,7 +824,8 @@ Result<LogEntry> from_wire(const cadre_LogEntry& w) {
   CADRE_WIRE_GET(seq, positive(w.seq, "seq"), head);
   CADRE_WIRE_GET(json, json_field(w.input, "input", kMaxInputJson), head);
   CADRE_WIRE_GET(input, decode_input(json), head + ": input");
-  return LogEntry{index, epoch, Envelope{std::move(source), seq, std::move(input)}, w.closes_batch};
+  // The text as it came (it parsed, and decoded to this input): the journal keeps it as it is.
+  return LogEntry{index, epoch, Envelope{std::move(source), seq, std::move(input)}, w.closes_batch, std::string{w.input}};
 }
 
 OwnedSample<cadre_Snapshot> to_wire(const SnapshotMessage& m) {

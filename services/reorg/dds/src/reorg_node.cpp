@@ -127,10 +127,13 @@ struct ReorgNode::Impl {
   Result<void> forget_log();  // after stepping down: its entries are not the log any more
   Result<void> unregister_oldest_log();
   Result<void> send_snapshot();
-  // The journal gets a snapshot after kSnapshotEvery entries, or as many entries as the state
-  // has goal instances if that is more (a snapshot costs O(state): this keeps it O(1) per
-  // entry), so that recovery stays short.
-  static constexpr std::uint64_t kSnapshotEvery = 1000;
+  // The journal gets a snapshot after kSnapshotEvery entries, or kSnapshotEntriesPerGoal entries
+  // per goal instance of the state if that is more: a snapshot costs O(state), so this keeps its
+  // share O(1) per entry (a quarter of a goal's encoding), and recovery replays at most that many
+  // entries after the snapshot. (At one entry per goal, snapshots took 13-20 % of each replica's
+  // CPU under the 'cycle' load.)
+  static constexpr std::uint64_t kSnapshotEvery = 4096;
+  static constexpr std::uint64_t kSnapshotEntriesPerGoal = 4;
   std::uint64_t snapshot_index = 0;
   Result<void> maybe_snapshot();
   Result<void> publish_status(bool force);
@@ -174,6 +177,7 @@ Result<void> ReorgNode::Impl::recover_or_start() {
   auto loaded = journal->load();
   if (!loaded) return fail(loaded.error().code, "journal {}: {}", config.journal_path, loaded.error().message);
   ServiceConfig sc{config.replica_id, config.strength, config.grace_ms, config.sync_timeout_ms, config.takeover_ms};
+  sc.resend_after_ms = std::max<std::int64_t>(1, config.lease_ms / 2);  // a backup's status comes within that
   if (loaded->snapshot) {
     const std::uint64_t epoch = loaded->epoch;
     const std::size_t entries = loaded->entries.size();
@@ -294,7 +298,8 @@ std::optional<std::string> ReorgNode::Impl::unfit(const Agent& a) const {
 
 Result<void> ReorgNode::Impl::maybe_snapshot() {
   const std::uint64_t index = service->log().last_index();
-  const std::uint64_t every = std::max<std::uint64_t>(kSnapshotEvery, service->log().control().goals().instances().size());
+  const std::uint64_t every =
+      std::max<std::uint64_t>(kSnapshotEvery, kSnapshotEntriesPerGoal * service->log().control().goals().instances().size());
   if (index < snapshot_index + every) return {};
   if (service->log().batch_open()) return {};  // a backup inside a batch: at its end
   if (auto ok = journal->save_snapshot(service->log().snapshot(), service->epoch()); !ok) {
@@ -332,9 +337,16 @@ void ReorgNode::Impl::take_agents() {
 std::vector<Envelope> ReorgNode::Impl::take_inputs() {
   std::vector<Envelope> out;
   // Events and commands are drained the same way: map each valid sample, log what is refused.
+  // A backup orders nothing (the senders resend to whichever replica becomes primary), so while a
+  // primary is alive it only empties its readers: decoding what it dropped was 7 % of a backup's
+  // CPU. Without one it keeps them, for the step in which it may take over.
+  bool ordering = service->primary();
+  if (!ordering) {
+    ordering = std::none_of(peers.begin(), peers.end(), [](const auto& p) { return p.second.alive && p.second.primary; });
+  }
   auto drain = [&](auto& reader, const char* what, auto sender_of) {
     auto drained = reader->for_each_taken([&](auto s) {
-      if (!s.valid()) return;
+      if (!s.valid() || !ordering) return;
       auto m = wire::from_wire(s.data());
       if (!m) {
         const char* sender = sender_of(s.data());
@@ -373,6 +385,12 @@ void ReorgNode::Impl::take_replicas() {
 void ReorgNode::Impl::take_log() {
   auto drained = log_reader->for_each_taken([&](auto s) {
     if (!s.valid()) return;
+    // A batch this replica has all of (its own, as the primary, or one sent again) is not
+    // decoded. (The primary's reader gets its own writer's batches: 9 % of its CPU.)
+    const std::uint32_t n = s->entries._length;
+    if (n > 0 && n <= wire::kMaxLogBatch && s->first_index > 0 && s->first_index + (n - 1) <= service->log().last_index()) {
+      return;
+    }
     auto batch = wire::from_wire(s.data());
     if (!batch) {
       log(fmt::format("ignored log batch {}: {}", s->first_index, batch.error().message));

@@ -75,7 +75,7 @@ Result<void> SqliteJournal::append(std::span<const LogEntry> entries) {
   CADRE_JOURNAL_TRY(insert.ready());
   for (const auto& e : entries) {
     CADRE_JOURNAL_TRY(bind_u64(db_, insert.get(), 1, e.index));
-    CADRE_JOURNAL_TRY(bind_text(db_, insert.get(), 2, encode(e).dump()));
+    CADRE_JOURNAL_TRY(bind_text(db_, insert.get(), 2, encode_text(e)));
     CADRE_JOURNAL_TRY(check(db_, sqlite3_step(insert.get()), "insert entry"));
     sqlite3_reset(insert.get());
   }

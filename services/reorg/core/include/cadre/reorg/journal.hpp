@@ -54,6 +54,8 @@ class MemoryJournal final : public Journal {
 
 // The journal's document formats (JSON), shared by every implementation.
 [[nodiscard]] nlohmann::json encode(const LogEntry& e);
+// encode(e).dump(), without encoding the input again when the entry has its input_json.
+[[nodiscard]] std::string encode_text(const LogEntry& e);
 [[nodiscard]] Result<LogEntry> decode_log_entry(const nlohmann::json& j);
 [[nodiscard]] nlohmann::json encode(const ReplicaLog::Snapshot& s);
 [[nodiscard]] Result<ReplicaLog::Snapshot> decode_snapshot(const nlohmann::json& j);

@@ -45,7 +45,13 @@ struct LogEntry {
   // The organization is reasoned about (and reorganized) after this entry: it is the last of a
   // batch (ReplicaLog::close_batch). A batch also ends before an entry of another epoch.
   bool closes_batch = true;
+  // envelope.input as JSON text (codec.hpp encode), written once where the entry is made (intake)
+  // or kept as it arrived (the wire), so that the journal and the log topic do not encode it
+  // again. Empty: not encoded yet; input_json() below encodes it then.
+  std::string input_json{};
 };
+// The entry's input as JSON text: input_json, or encode(envelope.input) when that is empty.
+[[nodiscard]] std::string input_json(const LogEntry& e);
 
 enum class Intake { kApplied, kRejected, kDuplicate, kBuffered, kRefused };
 [[nodiscard]] std::string_view to_string(Intake i);
@@ -87,6 +93,8 @@ class ReplicaLog {
   [[nodiscard]] const ControlComponent& control() const { return control_; }
   // The entries after `index` still held in memory (for a backup that lags); empty when older.
   [[nodiscard]] std::vector<LogEntry> entries_after(std::uint64_t index) const;
+  // Whether entries_after(index) would give every entry after `index` (none missing), without the copies.
+  [[nodiscard]] bool holds_entries_after(std::uint64_t index) const;
 
   struct Snapshot {
     ControlState state;

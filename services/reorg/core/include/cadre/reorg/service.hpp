@@ -49,6 +49,10 @@ struct ServiceConfig {
   // acknowledged input); a backup that has not caught up for this long stops holding acks back.
   std::int64_t sync_timeout_ms = 2000;
   std::int64_t takeover_ms = 0;   // a live primary lost (its lease expired) this long ago -> elect
+  // A backup that lags behind what a step sends gets the entries it lacks again once its index
+  // has stood still this long (before that they are taken to be in flight), and then again after
+  // each further such interval while it does not move.
+  std::int64_t resend_after_ms = 250;
 };
 
 struct Ack {
@@ -123,6 +127,11 @@ class ReorgService {
   std::deque<HeldAck> held_acks_;                      // in log order
   std::map<std::string, std::int64_t> behind_since_;   // backup id -> when it first lagged an ack
   std::set<std::string> excluded_;                     // backups left out of the ack rule, logged once
+  struct Standstill {
+    std::uint64_t index = 0;   // the backup's index as last reported
+    std::int64_t since_ms = 0; // when it was first reported, or when its entries were last sent again
+  };
+  std::map<std::string, Standstill> standstill_;      // backup id -> how long its index has not moved
 };
 
 }  // namespace cadre::reorg
