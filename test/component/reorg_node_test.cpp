@@ -253,5 +253,55 @@ TEST_F(ReorgNodeTest, BadSamplesAreRejectedWithAReasonAndChangeNothingElse) {
   for (const auto& [g, m] : assigned_) EXPECT_EQ(m.assignment.agent.value(), "laptop") << "goal " << g;
 }
 
+// A backup that follows a live primary reads no events (it would drop them: the senders resend
+// to a new primary), so a sender's events reach one replica, not all. When the primary is lost,
+// the backup opens its readers, takes over and acknowledges what it is sent.
+TEST_F(ReorgNodeTest, OnlyThePrimaryReadsEventsAndABackupThatTakesOverStartsTo) {
+  auto matched = [&] {
+    auto n = events_->matched_readers();
+    return n ? *n : 0u;
+  };
+  ASSERT_TRUE(pump([&] { return node_.primary() && matched() == 1; })) << log_text();
+
+  auto org = reorg::config::load_organization(std::string{CADRE_SOURCE_DIR} + "/config/organizations/ied.yaml");
+  ASSERT_TRUE(org) << org.error().message;
+  reorg::node::NodeConfig c{.org = *org};
+  c.replica_id = "r2";
+  c.strength = 5;
+  c.lease_ms = 500;
+  c.grace_ms = 1000;
+  c.journal_path = dir_ + "/r2.db";
+  c.domain_id = domain_;
+  c.log = [this](const std::string& line) {
+    std::lock_guard lock{mu_};
+    log_.push_back("r2: " + line);
+  };
+  reorg::node::ReorgNode backup;
+  ASSERT_TRUE(backup.configure(std::move(c)));
+  std::atomic<bool> stop_backup{false};
+  bool backup_ok = true;
+  std::thread backup_runner{[&] { backup_ok = backup.run(stop_backup).has_value(); }};
+
+  // r2 follows r1 (same epoch) and has closed the readers it opened while it saw no primary.
+  EXPECT_TRUE(pump([&] { return backup.epoch() == node_.epoch() && !backup.primary() && matched() == 1; }))
+      << "matched readers " << matched() << "\n" << log_text();
+
+  // r1 dies: r2 takes over and reads (and acknowledges) events.
+  stop_.store(true);
+  runner_.join();
+  node_.shutdown();
+  EXPECT_TRUE(pump([&] { return backup.primary() && matched() == 1; })) << log_text();
+  send(1, reorg::AppEvent{reorg::EventClassId{"teleport"}, {}, reorg::GoalId{1}});
+  EXPECT_TRUE(pump([&] { return !acks_seen_.empty() && acks_seen_.back().applied >= 1; })) << log_text();
+  if (!acks_seen_.empty()) {
+    EXPECT_EQ(acks_seen_.back().epoch, backup.epoch());
+    EXPECT_EQ(acks_seen_.back().replica.value(), "r2");
+  }
+  stop_backup.store(true);
+  backup_runner.join();
+  EXPECT_TRUE(backup_ok);
+  backup.shutdown();
+}
+
 }  // namespace
 }  // namespace cadre::component

@@ -87,6 +87,7 @@ struct ReorgNode::Impl {
   std::unique_ptr<cd::LivelinessTracker> agents_liveness;
   std::unique_ptr<cd::LivelinessTracker> replicas_liveness;
   std::vector<cd::ReadCondition> conditions;
+  std::vector<cd::ReadCondition> input_conditions;  // of events_reader and commands_reader, while open
   std::optional<cd::Waitset> waitset;
 
   std::map<AgentId, Agent> announced;                // latest valid state per agent
@@ -115,6 +116,14 @@ struct ReorgNode::Impl {
   Result<void> create_entities();
   [[nodiscard]] std::optional<std::string> unfit(const Agent& a) const;
   void take_agents();
+  // Events and commands are read by the primary, and by a backup that sees no live primary (it
+  // may take over in this step). A backup that follows a live primary has no readers for them:
+  // it would drop them (it orders nothing; the senders resend to a new primary), and receiving
+  // every input on every backup cost each backup 8 % of its CPU and each sender one send per
+  // replica.
+  [[nodiscard]] bool wants_inputs() const;
+  Result<void> open_inputs();
+  Result<void> close_inputs();
   std::vector<Envelope> take_inputs();
   void take_replicas();
   void take_log();
@@ -137,6 +146,9 @@ struct ReorgNode::Impl {
   std::uint64_t snapshot_index = 0;
   Result<void> maybe_snapshot();
   Result<void> publish_status(bool force);
+  // Sends what the writers' writes left in their packets: cadre-reorgd batches writes
+  // (Internal/WriteBatch), so that a step's samples go out in a few packets per reader.
+  void flush_writers();
   Result<void> keep_alive();
 
   // Liveliness is asserted by a thread of its own every lease/5 while the main loop has made
@@ -251,8 +263,6 @@ Result<void> ReorgNode::Impl::create_entities() {
     if (!t) return fail(t.error().code, "agents liveliness: {}", t.error().message);
     agents_liveness = std::move(*t);
   }
-  CADRE_TRY_EMPLACE(events_reader, cd::Reader<cadre_Event>::create(p, *events_topic));
-  CADRE_TRY_EMPLACE(commands_reader, cd::Reader<cadre_OperatorCommand>::create(p, *commands_topic));
   CADRE_TRY_EMPLACE(replicas_reader, cd::Reader<cadre_ReplicaStatus>::create(p, *replicas_topic));
   {
     auto t = cd::LivelinessTracker::attach(p, replicas_reader->handle());
@@ -271,8 +281,8 @@ Result<void> ReorgNode::Impl::create_entities() {
   auto ws = cd::Waitset::create(p);
   if (!ws) return fail(ws.error().code, "waitset: {}", ws.error().message);
   waitset.emplace(std::move(*ws));
-  for (dds_entity_t rd : {agents_reader->handle(), events_reader->handle(), commands_reader->handle(),
-                          replicas_reader->handle(), log_reader->handle(), snapshots_reader->handle()}) {
+  for (dds_entity_t rd : {agents_reader->handle(), replicas_reader->handle(), log_reader->handle(),
+                          snapshots_reader->handle()}) {
     auto rc = cd::ReadCondition::create(rd);
     if (!rc) return fail(rc.error().code, "read condition: {}", rc.error().message);
     conditions.push_back(std::move(*rc));
@@ -282,7 +292,39 @@ Result<void> ReorgNode::Impl::create_entities() {
   }
   if (auto ok = waitset->attach(agents_liveness->condition(), kLivenessToken); !ok) return ok;
   if (auto ok = waitset->attach(replicas_liveness->condition(), kLivenessToken); !ok) return ok;
+  return open_inputs();
+}
+
+Result<void> ReorgNode::Impl::open_inputs() {
+  if (events_reader) return {};
+  auto events = cd::Reader<cadre_Event>::create(*participant, *events_topic);
+  if (!events) return fail(events.error().code, "{}", events.error().message);
+  auto commands = cd::Reader<cadre_OperatorCommand>::create(*participant, *commands_topic);
+  if (!commands) return fail(commands.error().code, "{}", commands.error().message);
+  for (dds_entity_t rd : {events->handle(), commands->handle()}) {
+    auto rc = cd::ReadCondition::create(rd);
+    if (!rc) return fail(rc.error().code, "read condition: {}", rc.error().message);
+    if (auto ok = waitset->attach(rc->handle(), kDataToken); !ok) return ok;
+    input_conditions.push_back(std::move(*rc));
+  }
+  events_reader.emplace(std::move(*events));
+  commands_reader.emplace(std::move(*commands));
   return {};
+}
+
+Result<void> ReorgNode::Impl::close_inputs() {
+  for (const auto& rc : input_conditions) {
+    if (auto ok = waitset->detach(rc.handle()); !ok) return ok;
+  }
+  input_conditions.clear();
+  commands_reader.reset();
+  events_reader.reset();
+  return {};
+}
+
+bool ReorgNode::Impl::wants_inputs() const {
+  if (service->primary()) return true;
+  return std::none_of(peers.begin(), peers.end(), [](const auto& p) { return p.second.alive && p.second.primary; });
 }
 
 std::optional<std::string> ReorgNode::Impl::unfit(const Agent& a) const {
@@ -336,17 +378,11 @@ void ReorgNode::Impl::take_agents() {
 
 std::vector<Envelope> ReorgNode::Impl::take_inputs() {
   std::vector<Envelope> out;
+  if (!events_reader) return out;  // a backup that follows a live primary (wants_inputs)
   // Events and commands are drained the same way: map each valid sample, log what is refused.
-  // A backup orders nothing (the senders resend to whichever replica becomes primary), so while a
-  // primary is alive it only empties its readers: decoding what it dropped was 7 % of a backup's
-  // CPU. Without one it keeps them, for the step in which it may take over.
-  bool ordering = service->primary();
-  if (!ordering) {
-    ordering = std::none_of(peers.begin(), peers.end(), [](const auto& p) { return p.second.alive && p.second.primary; });
-  }
   auto drain = [&](auto& reader, const char* what, auto sender_of) {
     auto drained = reader->for_each_taken([&](auto s) {
-      if (!s.valid() || !ordering) return;
+      if (!s.valid()) return;
       auto m = wire::from_wire(s.data());
       if (!m) {
         const char* sender = sender_of(s.data());
@@ -555,6 +591,18 @@ Result<void> ReorgNode::Impl::publish(const ServiceOutput& out) {
   return forget_replicated_log();
 }
 
+void ReorgNode::Impl::flush_writers() {
+  auto flush = [](const auto& w) {
+    if (w) w->flush();
+  };
+  flush(log_writer);
+  flush(acks_writer);
+  flush(goals_writer);
+  flush(assignments_writer);
+  flush(snapshots_writer);
+  flush(status_writer);
+}
+
 Result<void> ReorgNode::Impl::publish_status(bool force) {
   const ReplicaView v = service->status();
   wire::ReplicaStatusMessage m{wire::ReplicaId{v.id}, v.epoch, v.primary, v.last_index, 0, 0, v.strength,
@@ -596,7 +644,9 @@ Result<void> ReorgNode::configure(NodeConfig config) {
   }
   impl_->configured = true;
   impl_->start_liveliness_thread();
-  return impl_->publish_status(true);
+  auto ok = impl_->publish_status(true);
+  impl_->flush_writers();
+  return ok;
 }
 
 Result<void> ReorgNode::iterate() {
@@ -607,6 +657,11 @@ Result<void> ReorgNode::iterate() {
   n.progress_ms.store(steady_ms());
 
   n.take_agents();
+  if (n.wants_inputs()) {
+    if (auto ok = n.open_inputs(); !ok) return fail(ok.error().code, "inputs: {}", ok.error().message);
+  } else if (n.events_reader) {
+    if (auto ok = n.close_inputs(); !ok) return fail(ok.error().code, "inputs: {}", ok.error().message);
+  }
   ServiceStep in;
   for (auto& e : n.take_inputs()) n.inbox.push_back(std::move(e));
   n.take_replicas();
@@ -672,6 +727,7 @@ Result<void> ReorgNode::iterate() {
     }
     n.owned_written = true;
     if (auto ok = n.publish(*out); !ok) return ok;
+    n.flush_writers();
   } else {
     if (n.owned_written) {
       n.close_owned();  // stepped down: the new primary's writers own everything
@@ -691,6 +747,7 @@ Result<void> ReorgNode::iterate() {
   if (auto ok = n.keep_alive(); !ok) return ok;
   if (auto ok = n.maybe_snapshot(); !ok) return ok;
   if (auto ok = n.publish_status(false); !ok) return ok;
+  n.flush_writers();
   return n.keep_alive();
 }
 
@@ -718,6 +775,7 @@ void ReorgNode::shutdown() {
   n.stop_liveliness_thread();  // before the participant it asserts
   n.waitset.reset();
   n.conditions.clear();
+  n.input_conditions.clear();
   n.agents_liveness.reset();  // before the participant
   n.replicas_liveness.reset();
   n.status_writer.reset();
