@@ -32,20 +32,9 @@ class ReorgNodeTest : public ::testing::Test {
     char tmpl[] = "/tmp/cadre-reorg-node-XXXXXX";
     ASSERT_NE(::mkdtemp(tmpl), nullptr);
     dir_ = tmpl;
-    auto org = reorg::config::load_organization(std::string{CADRE_SOURCE_DIR} + "/config/organizations/ied.yaml");
-    ASSERT_TRUE(org) << org.error().message;
-    reorg::node::NodeConfig c{.org = *org};
-    c.replica_id = "r1";
-    c.strength = 10;
-    c.lease_ms = 500;
-    c.grace_ms = 100;
-    c.journal_path = dir_ + "/r1.db";
-    c.domain_id = domain_;
-    c.log = [this](const std::string& line) {
-      std::lock_guard lock{mu_};
-      log_.push_back(line);
-    };
-    ASSERT_TRUE(node_.configure(std::move(c)));
+    auto c = replica_config("r1", 10, 100, "");
+    ASSERT_TRUE(c) << c.error().message;
+    ASSERT_TRUE(node_.configure(std::move(*c)));
     // hang_ holds the node's loop after an iteration, as a deadlocked or stuck loop would.
     runner_ = std::thread{[this] {
       run_result_ = node_.run(stop_, [this] {
@@ -85,6 +74,26 @@ class ReorgNodeTest : public ::testing::Test {
     EXPECT_TRUE(run_result_) << "the node's loop failed";
     node_.shutdown();
     if (!HasFailure()) (void)std::system(("rm -rf '" + dir_ + "'").c_str());
+  }
+
+  // A replica of the IED organization in this test's domain and folder; its log lines go to
+  // log_, after `prefix`.
+  Result<reorg::node::NodeConfig> replica_config(const std::string& id, std::int32_t strength, std::int64_t grace_ms,
+                                                 const std::string& prefix) {
+    auto org = reorg::config::load_organization(std::string{CADRE_SOURCE_DIR} + "/config/organizations/ied.yaml");
+    if (!org) return std::unexpected(org.error());
+    reorg::node::NodeConfig c{.org = *org};
+    c.replica_id = id;
+    c.strength = strength;
+    c.lease_ms = 500;
+    c.grace_ms = grace_ms;
+    c.journal_path = dir_ + "/" + id + ".db";
+    c.domain_id = domain_;
+    c.log = [this, prefix](const std::string& line) {
+      std::lock_guard lock{mu_};
+      log_.push_back(prefix + line);
+    };
+    return c;
   }
 
   // An agent of this test: its own writer (MANUAL_BY_PARTICIPANT liveliness, asserted in pump()).
@@ -263,21 +272,10 @@ TEST_F(ReorgNodeTest, OnlyThePrimaryReadsEventsAndABackupThatTakesOverStartsTo) 
   };
   ASSERT_TRUE(pump([&] { return node_.primary() && matched() == 1; })) << log_text();
 
-  auto org = reorg::config::load_organization(std::string{CADRE_SOURCE_DIR} + "/config/organizations/ied.yaml");
-  ASSERT_TRUE(org) << org.error().message;
-  reorg::node::NodeConfig c{.org = *org};
-  c.replica_id = "r2";
-  c.strength = 5;
-  c.lease_ms = 500;
-  c.grace_ms = 1000;
-  c.journal_path = dir_ + "/r2.db";
-  c.domain_id = domain_;
-  c.log = [this](const std::string& line) {
-    std::lock_guard lock{mu_};
-    log_.push_back("r2: " + line);
-  };
+  auto c = replica_config("r2", 5, 1000, "r2: ");
+  ASSERT_TRUE(c) << c.error().message;
   reorg::node::ReorgNode backup;
-  ASSERT_TRUE(backup.configure(std::move(c)));
+  ASSERT_TRUE(backup.configure(std::move(*c)));
   std::atomic<bool> stop_backup{false};
   bool backup_ok = true;
   std::thread backup_runner{[&] { backup_ok = backup.run(stop_backup).has_value(); }};
