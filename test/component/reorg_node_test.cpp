@@ -89,6 +89,7 @@ class ReorgNodeTest : public ::testing::Test {
     c.grace_ms = grace_ms;
     c.journal_path = dir_ + "/" + id + ".db";
     c.domain_id = domain_;
+    c.kept_final_goals = kept_final_goals_;
     c.log = [this, prefix](const std::string& line) {
       std::lock_guard lock{mu_};
       log_.push_back(prefix + line);
@@ -143,6 +144,7 @@ class ReorgNodeTest : public ::testing::Test {
     return 0;
   }
 
+  std::size_t kept_final_goals_ = 4096;  // set before SetUp (ReorgNodeFinalGoalsTest)
   std::uint32_t domain_ = 0;
   std::string dir_;
   reorg::node::ReorgNode node_;
@@ -299,6 +301,91 @@ TEST_F(ReorgNodeTest, OnlyThePrimaryReadsEventsAndABackupThatTakesOverStartsTo) 
   backup_runner.join();
   EXPECT_TRUE(backup_ok);
   backup.shutdown();
+}
+
+// The primary keeps only the newest kept_final_goals final goals registered: a goals reader that
+// joins late gets every live goal and the newest final one, not the older final one.
+class ReorgNodeFinalGoalsTest : public ReorgNodeTest {
+ protected:
+  void SetUp() override {
+    kept_final_goals_ = 1;
+    ReorgNodeTest::SetUp();
+  }
+  // Goals as a goals reader has them: id -> state.
+  struct GoalsSeen {
+    std::optional<dds::Reader<cadre_GoalInstance>> reader;
+    std::map<std::uint64_t, reorg::GoalState> state;
+    std::map<std::uint64_t, std::string> cls;
+    void take() {
+      (void)reader->for_each_taken([&](auto s) {
+        if (!s.valid()) return;
+        if (auto m = wire::from_wire(s.data())) {
+          state[m->goal.id.value] = m->goal.state;
+          cls[m->goal.id.value] = m->goal.cls.value();
+        }
+      });
+    }
+    [[nodiscard]] std::vector<std::uint64_t> of(const std::string& c) const {
+      std::vector<std::uint64_t> out;
+      for (const auto& [g, k] : cls) {
+        if (k == c) out.push_back(g);
+      }
+      return out;
+    }
+  };
+  GoalsSeen goals_reader() {
+    auto t = dds::Topic<cadre_GoalInstance>::create(*pp_, dds::kGoalsTopic, cadre_GoalInstance_desc,
+                                                    dds::profiles::owned_topic());
+    EXPECT_TRUE(t);
+    auto r = dds::Reader<cadre_GoalInstance>::create(*pp_, *t);
+    EXPECT_TRUE(r);
+    GoalsSeen g;
+    if (r) g.reader.emplace(std::move(*r));
+    return g;
+  }
+  void achieve(std::uint64_t seq, std::uint64_t goal) {
+    ASSERT_TRUE(events_->write(
+        *wire::to_wire(wire::EventMessage{wire::SenderId{"bridge/test"}, seq, reorg::GoalAchieved{reorg::GoalId{goal}}})));
+  }
+};
+
+TEST_F(ReorgNodeFinalGoalsTest, OnlyTheNewestFinalGoalsStayInTheGoalsWritersHistory) {
+  GoalsSeen live = goals_reader();
+  ASSERT_TRUE(live.reader);
+  announce(laptop());
+  ASSERT_TRUE(pump([&] { return goal_of("InteractWithUser") != 0; })) << log_text();
+  const reorg::Params square{{"area", reorg::Polygon{{{0, 0}, {100, 0}, {100, 100}, {0, 100}}}}};
+  send(1, reorg::AppEvent{reorg::EventClassId{"monitor"}, square, reorg::GoalId{goal_of("InteractWithUser")}});
+  ASSERT_TRUE(pump([&] { return goal_of("DivideArea") != 0; })) << log_text();
+  const std::uint64_t divide = goal_of("DivideArea");
+  for (std::uint64_t seq : {2u, 3u}) {
+    reorg::Params p = square;
+    p["area_id"] = fmt::format("L{}", seq);
+    send(seq, reorg::AppEvent{reorg::EventClassId{"patrol"}, p, reorg::GoalId{divide}});
+  }
+  ASSERT_TRUE(pump([&] {
+    live.take();
+    return live.of("PatrolArea").size() == 2;
+  })) << log_text();
+  const std::vector<std::uint64_t> areas = live.of("PatrolArea");
+  achieve(4, areas[0]);
+  achieve(5, areas[1]);
+  ASSERT_TRUE(pump([&] {
+    live.take();
+    return live.state[areas[0]] == reorg::GoalState::kAchieved && live.state[areas[1]] == reorg::GoalState::kAchieved;
+  })) << log_text();
+
+  GoalsSeen late = goals_reader();
+  ASSERT_TRUE(late.reader);
+  ASSERT_TRUE(pump([&] {
+    late.take();
+    return late.state.contains(divide) && late.state.contains(areas[1]);
+  })) << log_text();
+  std::this_thread::sleep_for(200ms);
+  late.take();
+  EXPECT_EQ(late.state[areas[1]], reorg::GoalState::kAchieved);
+  EXPECT_FALSE(late.state.contains(areas[0])) << "the older final goal is still in the writer's history";
+  EXPECT_TRUE(late.state.contains(goal_of("InteractWithUser"))) << "a live goal is missing";
 }
 
 }  // namespace

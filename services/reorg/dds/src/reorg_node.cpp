@@ -9,6 +9,7 @@
 #include <set>
 #include <span>
 #include <thread>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -129,6 +130,14 @@ struct ReorgNode::Impl {
   void take_log();
   void take_snapshots();
   static constexpr std::size_t kKeptLogInstances = 4096;
+  // The goals writer keeps its final goals (achieved, failed, obviated, removed) registered, so
+  // that a reader that joins late gets them from its history, until config.kept_final_goals newer
+  // final goals exist; then it unregisters them. (Registered instances made the primary's RSS grow
+  // with every goal of a mission.) The core still holds every goal; the new primary of a
+  // take-over writes them all again.
+  std::deque<std::uint64_t> final_goals;           // registered final goal instances, oldest first
+  std::unordered_set<std::uint64_t> final_goal_set;  // the same ids
+  Result<void> unregister_old_final_goals();
   Result<void> open_owned(std::uint64_t epoch);
   void close_owned();
   Result<void> publish(const ServiceOutput& out);
@@ -530,11 +539,26 @@ Result<void> ReorgNode::Impl::open_owned(std::uint64_t epoch) {
 }
 
 void ReorgNode::Impl::close_owned() {
+  final_goals.clear();
+  final_goal_set.clear();
   snapshots_writer.reset();
   acks_writer.reset();
   assignments_writer.reset();
   goals_writer.reset();
   owned_epoch = 0;
+}
+
+Result<void> ReorgNode::Impl::unregister_old_final_goals() {
+  while (final_goals.size() > config.kept_final_goals) {
+    // Only the key matters to an unregister; the strings are set so that nothing is NULL.
+    cd::OwnedSample<cadre_GoalInstance> key{cadre_GoalInstance_desc};
+    key->goal_id = final_goals.front();
+    key->goal_class = dds_string_dup("");
+    if (auto ok = goals_writer->unregister(*key); !ok) return ok;
+    final_goal_set.erase(final_goals.front());
+    final_goals.pop_front();
+  }
+  return {};
 }
 
 Result<void> ReorgNode::Impl::publish(const ServiceOutput& out) {
@@ -543,7 +567,9 @@ Result<void> ReorgNode::Impl::publish(const ServiceOutput& out) {
     wire::GoalMessage m{epoch, g};
     auto w = wire::to_wire(m);
     if (auto ok = goals_writer->write(*w); !ok) return ok;
+    if (is_final(g.state) && final_goal_set.insert(g.id.value).second) final_goals.push_back(g.id.value);
   }
+  if (auto ok = unregister_old_final_goals(); !ok) return ok;
   const GoalTree& tree = service->log().control().goals();
   for (const Assignment& a : out.assignments) {
     wire::AssignmentMessage m{epoch, a, {}, {}};
@@ -563,6 +589,8 @@ Result<void> ReorgNode::Impl::publish(const ServiceOutput& out) {
     key->role_id = dds_string_dup("");
     key->goal_class = dds_string_dup("");
     if (auto ok = assignments_writer->dispose(*key); !ok) return ok;
+    // Readers have seen it disposed; the writer need not keep the instance any more.
+    if (auto ok = assignments_writer->unregister(*key); !ok) return ok;
   }
   for (const Ack& a : out.acks) {
     auto w = wire::to_wire(wire::AckMessage{wire::SenderId{a.source}, a.watermark, a.epoch,

@@ -61,6 +61,9 @@ struct NodeConfig {
   std::int64_t takeover_ms = 0;         // a backup takes over this long after the primary's lease expired
   std::string journal_path{};
   std::uint32_t domain_id = 0;
+  // The primary's goals writer keeps this many final goals (achieved, failed, obviated, removed)
+  // registered, for readers that join late; older ones are unregistered (the core keeps them).
+  std::size_t kept_final_goals = 4096;
   std::function<std::int64_t()> clock{};               // ms, monotonic; default steady_clock
   std::function<void(const std::string&)> log{};       // one line; default stderr
 };
