@@ -155,8 +155,9 @@ struct ReorgNode::Impl {
   std::uint64_t snapshot_index = 0;
   Result<void> maybe_snapshot();
   Result<void> publish_status(bool force);
-  // Sends what the writers' writes left in their packets: cadre-reorgd batches writes
-  // (Internal/WriteBatch), so that a step's samples go out in a few packets per reader.
+  // Sends what the writers' writes left in their packets. Only a Cyclone config that batches
+  // writes (Internal/WriteBatch: a step's samples in a few packets per reader) leaves anything;
+  // cadre's configs do not set it (measured: no gain beyond the run-to-run spread).
   void flush_writers();
   Result<void> keep_alive();
 
