@@ -52,7 +52,7 @@ class Writer {
     return checked(dds_dispose(entity_.get(), &key), "dds_dispose");
   }
   // Sends what this writer's writes since the last flush have left in its packet. Needed only
-  // when the domain batches writes (Internal/WriteBatch, as cadre-reorgd runs); a no-op otherwise.
+  // when the domain's config batches writes (Internal/WriteBatch; cadre's configs do not); a no-op otherwise.
   // (Cyclone 0.10's dds_write_flush reports nothing.)
   void flush() const { dds_write_flush(entity_.get()); }
   // This writer stops maintaining the instance (and disposes it if autodispose is on).
