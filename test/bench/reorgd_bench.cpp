@@ -15,12 +15,15 @@
 //                     "replica 'r1' liveliness lost" -> "primary now" -> epochs -> held).
 //   (c) throughput    reorgd_load --mode rate against 1 and against 3 replicas: acked events/s,
 //                     for cycle (patrol events and the achieved reports of the goals they make),
-//                     applied patrol events (each makes a goal) and rejected ones.
+//                     applied patrol events (each makes a goal) and rejected ones. The load
+//                     generator packs its writes (Cyclone WriteBatch, flushed every loop
+//                     iteration) unless --load-write-batch off; the replicas' config is unchanged.
 //   (d) memory        VmRSS/VmHWM of cadre-reorgd with 100 agents announced (reorgd_load --mode spread).
 //   floor             ddsperf ping/pong round trip on the same config.
 //
 // Usage: reorgd_bench [--only a,b,c,d,floor] [--trials N] [--lease-ms L] [--grace-ms G]
-//                     [--seconds S] [--window W] [--window-applied W] [--keep DIR]
+//                     [--seconds S] [--window W] [--window-applied W] [--agents-d N]
+//                     [--load-write-batch on|off] [--keep DIR]
 // Exit code: 0 when every selected bench ran (targets are reported, not enforced), 1 otherwise.
 #include <fcntl.h>
 #include <poll.h>
@@ -251,6 +254,7 @@ struct Options {
   std::int64_t window = 1000;         // (c) rejected events in flight
   std::int64_t window_applied = 1000;  // (c) applied events in flight
   int agents_d = 100;
+  std::string load_write_batch = "on";  // (c) reorgd_load --write-batch: the sender packs its events
   std::string keep;  // keep the children's logs here
   std::string reorgd = CADRE_REORGD;
   std::string agent = CADRE_TEST_AGENT;
@@ -714,7 +718,7 @@ bool bench_c(const Options& o, int replicas, const std::string& kind, std::vecto
   Child& load = sc.spawn("reorgd_load", {o.load, "--domain", std::to_string(sc.domain()), "--patrollers", "3", "--mode",
                                          "rate", "--kind", kind, "--window", std::to_string(window), "--seconds",
                                          fmt::format("{}", o.seconds), "--warmup-s", "1", "--lease-ms",
-                                         std::to_string(o.lease_ms)});
+                                         std::to_string(o.lease_ms), "--write-batch", o.load_write_batch});
   auto done = sc.wait_for([&] {
     load.reap_if_exited();
     return load.find(0, "result ").has_value() || !load.alive();
@@ -739,8 +743,8 @@ bool bench_c(const Options& o, int replicas, const std::string& kind, std::vecto
   }
   std::string rss_text;
   for (const auto& x : rss) rss_text += (rss_text.empty() ? "" : "; ") + x;
-  report.push_back(fmt::format("(c) {} replica(s), {} events, window {}: {}; per-second acked min {:.0f} p50 {:.0f} max {:.0f}; after it: {}",
-                               replicas, kind, window, result->text, s.min, s.p50, s.max, rss_text));
+  report.push_back(fmt::format("(c) {} replica(s), {} events, window {}, sender write-batch {}: {}; per-second acked min {:.0f} p50 {:.0f} max {:.0f}; after it: {}",
+                               replicas, kind, window, o.load_write_batch, result->text, s.min, s.p50, s.max, rss_text));
   return true;
 }
 
@@ -785,7 +789,7 @@ bool parse(int argc, char** argv, Options& o) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       std::puts("reorgd_bench [--only a,b,c,d,floor] [--trials N] [--lease-ms L] [--grace-ms G] [--seconds S]\n"
-                "             [--window W] [--window-applied W] [--agents-d N] [--keep DIR] [--reorgd P] [--agent P] [--load P] [--ddsperf P]");
+                "             [--window W] [--window-applied W] [--agents-d N] [--load-write-batch on|off] [--keep DIR] [--reorgd P] [--agent P] [--load P] [--ddsperf P]");
       std::exit(0);
     }
     if (i + 1 >= argc) return false;
@@ -808,6 +812,9 @@ bool parse(int argc, char** argv, Options& o) {
       o.window_applied = std::stoll(v);
     } else if (a == "--agents-d") {
       o.agents_d = std::stoi(v);
+    } else if (a == "--load-write-batch") {
+      if (v != "on" && v != "off") return false;
+      o.load_write_batch = v;
     } else if (a == "--keep") {
       o.keep = v;
     } else if (a == "--reorgd") {

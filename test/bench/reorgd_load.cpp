@@ -20,6 +20,9 @@
 //   --mode observe announces nothing, sends nothing: prints `T assigned GOAL AGENT EPOCH` and
 //                  `T withdrawn GOAL` (T: steady_clock microseconds, taken as soon as the waitset fires),
 //                  so the harness can time the service without cadre-test-agent's lease/5 poll.
+// --write-batch on (the default) sets Cyclone's Internal/WriteBatch for this process (its
+// CYCLONEDDS_URI config plus that one setting) and flushes every writer on each pump, so the
+// thousands of events a second travel several to a packet; `off` sends each one alone.
 // Progress lines go to stdout, one per line, flushed: `setup ...`, `second I acked N`, `result ...`.
 // Exit codes: 0 done, 1 DDS failure or timeout, 2 bad flags.
 #include <poll.h>
@@ -83,6 +86,7 @@ struct Options {
   int spread_events = 200;
   std::int64_t lease_ms = 500;
   std::int64_t setup_timeout_ms = 30000;
+  bool write_batch = true;  // Cyclone Internal/WriteBatch for this process's writers
 };
 
 bool parse(int argc, char** argv, Options& o) {
@@ -90,7 +94,8 @@ bool parse(int argc, char** argv, Options& o) {
     const std::string_view a = argv[i];
     if (a == "--help" || a == "-h") {
       say("reorgd_load --domain D [--patrollers N] [--mode rate|spread|observe] [--window W] [--seconds S]\n"
-          "            [--kind applied|rejected|cycle] [--warmup-s S] [--spread-events K] [--lease-ms L]");
+          "            [--kind applied|rejected|cycle] [--warmup-s S] [--spread-events K] [--lease-ms L]\n"
+          "            [--write-batch on|off]   (default on: Cyclone packs this process's writes)");
       std::exit(0);
     }
     if (i + 1 >= argc) return false;
@@ -100,6 +105,12 @@ bool parse(int argc, char** argv, Options& o) {
     else if (a == "--patrollers") o.patrollers = static_cast<int>(std::strtol(v, &end, 10));
     else if (a == "--mode") { o.mode = v; continue; }
     else if (a == "--kind") { o.kind = v; continue; }
+    else if (a == "--write-batch") {
+      const std::string_view b = v;
+      if (b != "on" && b != "off") return false;
+      o.write_batch = b == "on";
+      continue;
+    }
     else if (a == "--window") o.window = std::strtoll(v, &end, 10);
     else if (a == "--seconds") o.seconds = std::strtod(v, &end);
     else if (a == "--warmup-s") o.warmup_s = std::strtod(v, &end);
@@ -120,6 +131,13 @@ class Load {
     cd::ParticipantOptions po;
     po.name = "cadre-reorgd-load";
     po.user_data = "load";
+    if (o_.write_batch) {
+      // CYCLONEDDS_URI's config plus one setting: a sender of thousands of events a second
+      // packs them (the service's own config is unchanged).
+      const char* uri = std::getenv("CYCLONEDDS_URI");
+      po.config = fmt::format("{}{}<Internal><WriteBatch>true</WriteBatch></Internal>", uri ? uri : "",
+                              uri && *uri ? "," : "");
+    }
     auto pp = cd::Participant::create(o_.domain, po);
     if (!pp) return std::unexpected(pp.error());
     pp_.emplace(std::move(*pp));
@@ -167,6 +185,7 @@ class Load {
 
   // Waits (at most timeout) for samples, takes them, keeps liveliness and heartbeats going.
   cadre::Result<void> pump(std::int64_t timeout_ms) {
+    flush_writers();
     auto fired = waitset_->wait(std::chrono::milliseconds{std::max<std::int64_t>(0, timeout_ms)});
     if (!fired) return std::unexpected(fired.error());
     take_assignments();
@@ -193,7 +212,18 @@ class Load {
       }
       ach_.last_progress_ms = t;
     }
+    flush_writers();
     return {};
+  }
+
+  // With --write-batch on, Cyclone keeps each writer's samples in its packet until it is full
+  // or flushed: every pump flushes before it waits and before it returns.
+  void flush_writers() const {
+    event_writer_->flush();
+    achiever_writer_->flush();
+    for (const auto& a : agents_) {
+      if (a.writer) a.writer->flush();
+    }
   }
 
   // cycle: `achieved` for the PatrolAreas the patrollers were assigned, --window in flight.
