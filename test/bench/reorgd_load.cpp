@@ -20,9 +20,11 @@
 //   --mode observe announces nothing, sends nothing: prints `T assigned GOAL AGENT EPOCH` and
 //                  `T withdrawn GOAL` (T: steady_clock microseconds, taken as soon as the waitset fires),
 //                  so the harness can time the service without cadre-test-agent's lease/5 poll.
-// --write-batch on (the default) sets Cyclone's Internal/WriteBatch for this process (its
-// CYCLONEDDS_URI config plus that one setting) and flushes every writer on each pump, so the
-// thousands of events a second travel several to a packet; `off` sends each one alone.
+// --write-batch on (the default) sets Cyclone's Internal/WriteBatch for this process in --mode
+// rate (its CYCLONEDDS_URI config plus that one setting) and flushes every writer on each pump,
+// so the thousands of events a second travel several to a packet; `off` sends each one alone.
+// The other modes send little and never batch (in one of three --mode spread runs with 99
+// patrollers and batching, no patroller's state reached the service; not understood).
 // Progress lines go to stdout, one per line, flushed: `setup ...`, `second I acked N`, `result ...`.
 // Exit codes: 0 done, 1 DDS failure or timeout, 2 bad flags.
 #include <poll.h>
@@ -95,7 +97,7 @@ bool parse(int argc, char** argv, Options& o) {
     if (a == "--help" || a == "-h") {
       say("reorgd_load --domain D [--patrollers N] [--mode rate|spread|observe] [--window W] [--seconds S]\n"
           "            [--kind applied|rejected|cycle] [--warmup-s S] [--spread-events K] [--lease-ms L]\n"
-          "            [--write-batch on|off]   (default on: Cyclone packs this process's writes)");
+          "            [--write-batch on|off]   (default on: in --mode rate, Cyclone packs this process's writes)");
       std::exit(0);
     }
     if (i + 1 >= argc) return false;
@@ -131,7 +133,7 @@ class Load {
     cd::ParticipantOptions po;
     po.name = "cadre-reorgd-load";
     po.user_data = "load";
-    if (o_.write_batch) {
+    if (o_.write_batch && o_.mode == "rate") {
       // CYCLONEDDS_URI's config plus one setting: a sender of thousands of events a second
       // packs them (the service's own config is unchanged).
       const char* uri = std::getenv("CYCLONEDDS_URI");

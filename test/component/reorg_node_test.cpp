@@ -303,6 +303,56 @@ TEST_F(ReorgNodeTest, OnlyThePrimaryReadsEventsAndABackupThatTakesOverStartsTo) 
   backup.shutdown();
 }
 
+// Replicas in step report the same digests of their state (computed at most once a second,
+// at the index they report), and the backup never finds that it differs from the primary.
+TEST_F(ReorgNodeTest, ReplicasInStepReportEqualDigestsOfTheirState) {
+  auto rt = dds::Topic<cadre_ReplicaStatus>::create(*pp_, dds::kReplicasTopic, cadre_ReplicaStatus_desc,
+                                                    dds::profiles::state_topic());
+  ASSERT_TRUE(rt) << rt.error().message;
+  auto rr = dds::Reader<cadre_ReplicaStatus>::create(*pp_, *rt);
+  ASSERT_TRUE(rr) << rr.error().message;
+  std::map<std::string, wire::ReplicaStatusMessage> status;
+  auto take = [&] {
+    (void)rr->for_each_taken([&](auto s) {
+      if (!s.valid()) return;
+      if (auto m = wire::from_wire(s.data())) status[m->replica.value()] = *m;
+    });
+  };
+  ASSERT_TRUE(pump([&] { return node_.primary(); })) << log_text();
+  auto c = replica_config("r2", 5, 1000, "r2: ");
+  ASSERT_TRUE(c) << c.error().message;
+  reorg::node::ReorgNode backup;
+  ASSERT_TRUE(backup.configure(std::move(*c)));
+  std::atomic<bool> stop_backup{false};
+  bool backup_ok = true;
+  std::thread backup_runner{[&] { backup_ok = backup.run(stop_backup).has_value(); }};
+
+  announce(laptop());
+  ASSERT_TRUE(pump([&] { return goal_of("InteractWithUser") != 0; })) << log_text();
+  const reorg::Params square{{"area", reorg::Polygon{{{0, 0}, {100, 0}, {100, 100}, {0, 100}}}}};
+  send(1, reorg::AppEvent{reorg::EventClassId{"monitor"}, square, reorg::GoalId{goal_of("InteractWithUser")}});
+  ASSERT_TRUE(pump([&] { return goal_of("DivideArea") != 0; })) << log_text();
+  const bool both = pump([&] {
+    take();
+    if (!status.contains("r1") || !status.contains("r2")) return false;
+    const auto& a = status.at("r1");
+    const auto& b = status.at("r2");
+    return a.primary && !b.primary && a.last_index > 0 && a.last_index == b.last_index && a.state_digest != 0 &&
+           b.state_digest != 0;
+  });
+  EXPECT_TRUE(both) << log_text();
+  if (both) {
+    EXPECT_EQ(status.at("r1").state_digest, status.at("r2").state_digest);
+    EXPECT_EQ(status.at("r1").applied_digest, status.at("r2").applied_digest);
+    EXPECT_NE(status.at("r1").applied_digest, 0u);
+  }
+  EXPECT_FALSE(logged("differs from primary")) << log_text();
+  stop_backup.store(true);
+  backup_runner.join();
+  EXPECT_TRUE(backup_ok);
+  backup.shutdown();
+}
+
 // The primary keeps only the newest kept_final_goals final goals registered: a goals reader that
 // joins late gets every live goal and the newest final one, not the older final one.
 class ReorgNodeFinalGoalsTest : public ReorgNodeTest {

@@ -311,6 +311,98 @@ TEST(ReorgService, ALaggingBackupGetsTheEntriesItLacksAgainOnlyOnceItsIndexStand
   }
 }
 
+// The digests of a replica's state are computed at most every digest_every_ms (1000 here) and
+// reported only while the log index stays where they were computed; replicas in step agree.
+TEST(ReorgService, DigestsAreReportedAtTheIndexTheyAreOfAndAgreeOnReplicasInStep) {
+  Replica a{"a", 10};
+  Replica b{"b", 5};
+  auto agents = std::vector<Agent>{laptop(), robot("r1"), robot("r2")};
+  ASSERT_TRUE(primary_with_backup(a, b, agents));
+  ServiceStep ev = go_event(1010, agents, 1);
+  ev.envelopes.push_back({"bridge/laptop", 2, AppEvent{EventClassId{"go"}, {{"n", std::int64_t{2}}}, GoalId{2}}});
+  ev.peers = {b.svc.status()};
+  auto o = a.svc.step(ev);
+  ASSERT_TRUE(o);
+  EXPECT_EQ(a.svc.status().digests, ReplicaDigests{}) << "the index moved 10 ms after the last digest";
+  ServiceStep sb;
+  sb.now_ms = 1010;
+  sb.peers = {a.svc.status()};
+  sb.entries = o->replicate;
+  ASSERT_TRUE(b.svc.step(sb));
+  ServiceStep idle = with_agents(2010, agents);
+  idle.peers = {b.svc.status()};
+  ASSERT_TRUE(a.svc.step(idle));
+  const ReplicaDigests at_a = a.svc.status().digests;
+  EXPECT_NE(at_a.state, 0u);
+  EXPECT_NE(at_a.applied, 0u);
+  EXPECT_EQ(digests(a.svc.log()), at_a);
+  EXPECT_EQ(digests(b.svc.log()), at_a);
+  // The backup compares with the primary at the same index: equal, so it goes on.
+  sb.now_ms = 2010;
+  sb.entries.clear();
+  sb.peers = {a.svc.status()};
+  auto ob = b.svc.step(sb);
+  ASSERT_TRUE(ob);
+  EXPECT_FALSE(b.svc.status().needs_snapshot);
+  EXPECT_EQ(b.svc.status().digests, at_a);
+  // Another event: another state, other digests (in both parts when a watermark moved).
+  ServiceStep ev3 = go_event(3010, agents, 3);
+  ev3.peers = {b.svc.status()};
+  ASSERT_TRUE(a.svc.step(ev3));
+  const ReplicaDigests after = a.svc.status().digests;
+  EXPECT_NE(after.state, at_a.state);
+  EXPECT_NE(after.applied, at_a.applied);
+  // A snapshot restores to the same digests.
+  auto restored = ReplicaLog::restore(org(), a.svc.log().snapshot());
+  ASSERT_TRUE(restored);
+  EXPECT_EQ(digests(*restored), after);
+}
+
+// A backup whose state differs from the primary's at the same index (here: an entry altered on
+// the way) finds out from the primary's digests and asks for its snapshot.
+TEST(ReorgService, ABackupThatDiffersFromThePrimaryAtTheSameIndexAsksForItsSnapshot) {
+  Replica a{"a", 10};
+  Replica b{"b", 5};
+  auto agents = std::vector<Agent>{laptop(), robot("r1"), robot("r2")};
+  ASSERT_TRUE(primary_with_backup(a, b, agents));
+  ServiceStep ev = go_event(1010, agents, 1);
+  ev.peers = {b.svc.status()};
+  auto o = a.svc.step(ev);
+  ASSERT_TRUE(o);
+  ASSERT_FALSE(o->replicate.empty());
+  std::vector<LogEntry> altered = o->replicate;
+  for (LogEntry& e : altered) {
+    if (auto* app = std::get_if<AppEvent>(&e.envelope.input)) {
+      app->params["n"] = std::int64_t{99};
+      e.input_json.clear();
+    }
+  }
+  ServiceStep sb;
+  sb.now_ms = 1010;
+  sb.peers = {a.svc.status()};
+  sb.entries = altered;
+  ASSERT_TRUE(b.svc.step(sb));
+  ASSERT_EQ(b.svc.log().last_index(), a.svc.log().last_index());
+  ServiceStep idle = with_agents(2010, agents);
+  idle.peers = {b.svc.status()};
+  ASSERT_TRUE(a.svc.step(idle));
+  ASSERT_NE(a.svc.status().digests, ReplicaDigests{});
+  sb.now_ms = 2010;
+  sb.entries.clear();
+  sb.peers = {a.svc.status()};
+  auto ob = b.svc.step(sb);
+  ASSERT_TRUE(ob);
+  EXPECT_TRUE(b.svc.status().needs_snapshot);
+  ASSERT_FALSE(ob->log.empty());
+  EXPECT_NE(ob->log.back().find("differs from primary a at log index"), std::string::npos) << ob->log.back();
+  // The snapshot brings it back in step.
+  sb.snapshot = a.svc.log().snapshot();
+  sb.snapshot_epoch = a.svc.epoch();
+  ASSERT_TRUE(b.svc.step(sb));
+  EXPECT_FALSE(b.svc.status().needs_snapshot);
+  EXPECT_EQ(digests(b.svc.log()), a.svc.status().digests);
+}
+
 TEST(ReorgService, AnAckWaitsUntilEveryLiveBackupHasTheEntry) {
   Pair p;
   ServiceStep ev = go_event(1100, p.agents, 1);

@@ -9,6 +9,7 @@ cadre_add_library(NAME reorg_core
     src/control.cpp
     src/codec.cpp
     src/replica.cpp
+    src/digest.cpp
     src/journal.cpp
     src/service.cpp
     src/reorganizer.cpp

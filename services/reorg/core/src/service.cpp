@@ -11,7 +11,35 @@ ReorgService::ReorgService(ServiceConfig config, Organization org, ReplicaLog lo
     : config_(std::move(config)), org_(std::move(org)), log_(std::move(log)), journal_(journal), epoch_(epoch) {}
 
 ReplicaView ReorgService::status() const {
-  return {config_.replica_id, epoch_, primary_, log_.last_index(), config_.strength, true, needs_snapshot_};
+  const bool current = digest_index_ == log_.last_index() && !log_.batch_open();
+  return {config_.replica_id, epoch_, primary_, log_.last_index(), config_.strength, true, needs_snapshot_,
+          current ? digests_ : ReplicaDigests{}};
+}
+
+const ReplicaDigests& ReorgService::digests_now() {
+  if (digest_index_ != log_.last_index()) {
+    digests_ = digests(log_);
+    digest_index_ = log_.last_index();
+  }
+  return digests_;
+}
+
+// A backup at the index the live primary it follows reports digests for compares its own with
+// them, once per index. Both are then on a batch boundary (the primary's status always is).
+void ReorgService::check_digests(const ServiceStep& in, ServiceOutput& out) {
+  if (config_.digest_every_ms <= 0 || needs_snapshot_ || log_.batch_open()) return;
+  for (const ReplicaView& p : in.peers) {
+    if (!p.alive || !p.primary || p.id == config_.replica_id || p.epoch != followed_epoch_) continue;
+    if (p.digests == ReplicaDigests{} || p.last_index != log_.last_index() || checked_index_ == p.last_index) continue;
+    checked_index_ = p.last_index;
+    const ReplicaDigests& own = digests_now();
+    if (own == p.digests) continue;
+    needs_snapshot_ = true;
+    out.log.push_back(fmt::format(
+        "replica {} differs from primary {} at log index {} (state digest {:016x}, primary's {:016x}; applied "
+        "{:016x}, primary's {:016x}): waiting for its snapshot",
+        config_.replica_id, p.id, p.last_index, own.state, p.digests.state, own.applied, p.digests.applied));
+  }
 }
 
 void ReorgService::elect(const ServiceStep& in, ServiceOutput& out) {
@@ -74,6 +102,12 @@ Result<ServiceOutput> ReorgService::step(const ServiceStep& in) {
   }
   auto ok = primary_ ? as_primary(in, out) : as_backup(in, out);
   if (!ok) return std::unexpected(ok.error());
+  if (!primary_) check_digests(in, out);
+  if (config_.digest_every_ms > 0 && !log_.batch_open() && digest_index_ != log_.last_index() &&
+      (!digest_ms_ || in.now_ms - *digest_ms_ >= config_.digest_every_ms)) {
+    (void)digests_now();
+    digest_ms_ = in.now_ms;
+  }
   out.primary = primary_;
   out.epoch = epoch_;
   return out;
@@ -86,6 +120,8 @@ Result<void> ReorgService::as_backup(const ServiceStep& in, ServiceOutput& out) 
     auto restored = ReplicaLog::restore(org_, *in.snapshot);
     if (!restored) return std::unexpected(restored.error());
     log_ = std::move(*restored);
+    digest_index_.reset();  // of the state it replaced
+    checked_index_.reset();
     epoch_ = std::max(epoch_, in.snapshot_epoch);
     followed_epoch_ = in.snapshot_epoch;
     needs_snapshot_ = false;

@@ -422,8 +422,8 @@ void ReorgNode::Impl::take_replicas() {
     }
     if (m->replica.value() == config.replica_id) return;
     replicas_liveness->note_sample(s.publication_handle(), m->replica.value());
-    peers[m->replica.value()] =
-        ReplicaView{m->replica.value(), m->epoch, m->primary, m->last_index, m->strength, true, m->needs_snapshot};
+    peers[m->replica.value()] = ReplicaView{m->replica.value(), m->epoch, m->primary, m->last_index, m->strength, true,
+                                            m->needs_snapshot, ReplicaDigests{m->applied_digest, m->state_digest}};
   });
   if (!drained) log(fmt::format("replicas: {}", drained.error().message));
 }
@@ -634,8 +634,8 @@ void ReorgNode::Impl::flush_writers() {
 
 Result<void> ReorgNode::Impl::publish_status(bool force) {
   const ReplicaView v = service->status();
-  wire::ReplicaStatusMessage m{wire::ReplicaId{v.id}, v.epoch, v.primary, v.last_index, 0, 0, v.strength,
-                               v.needs_snapshot};
+  wire::ReplicaStatusMessage m{wire::ReplicaId{v.id}, v.epoch, v.primary, v.last_index, v.digests.applied,
+                               v.digests.state, v.strength, v.needs_snapshot};
   const std::int64_t t = now();
   // A changed status at once; an unchanged one now and then (it also renews liveliness).
   if (!force && last_status && *last_status == m && t - last_status_ms < 1000) return {};

@@ -117,6 +117,20 @@ class ReplicaLog {
   std::deque<LogEntry> tail_;                                                 // recent, bounded
 };
 
+// --- digests --------------------------------------------------------------------------------
+// Two replicas at the same log index, on a batch boundary, hold the same state (the Control
+// Component is deterministic), so their digests are equal; a difference means that one of them
+// diverged. 64-bit FNV-1a over a canonical walk of the state: stable across runs, processes
+// and machines of one byte order, not a cryptographic hash. Never 0 (0 means "none").
+struct ReplicaDigests {
+  std::uint64_t applied = 0;  // the per-sender watermarks, in sender order
+  std::uint64_t state = 0;    // goal instances (id, class, state, parent, parameters), agents
+                              // (id, live, decommissioned, possesses) and assignments, in id order
+  auto operator<=>(const ReplicaDigests&) const = default;
+};
+// O(size of the state): computed now and then (ReorgService), not at every step.
+[[nodiscard]] ReplicaDigests digests(const ReplicaLog& log);
+
 // --- election -------------------------------------------------------------------------------
 struct ReplicaView {
   std::string id;
@@ -126,6 +140,7 @@ struct ReplicaView {
   std::int32_t strength = 0;
   bool alive = true;
   bool needs_snapshot = false;  // its log diverged or lags beyond the primary's tail: send the state
+  ReplicaDigests digests{};     // of its state at last_index; {0, 0} when not computed at that index
 };
 
 // Epochs are unique across replicas: epoch = term * kEpochSlots + slot, where the slot is the

@@ -53,6 +53,11 @@ struct ServiceConfig {
   // has stood still this long (before that they are taken to be in flight), and then again after
   // each further such interval while it does not move.
   std::int64_t resend_after_ms = 250;
+  // The digests of the state (replica.hpp, O(state)) are computed at most this often, at the log
+  // index of that step, and reported in status() while the index stays there; 0: never. A backup
+  // also computes them when the live primary it follows reports digests at the backup's own
+  // index: a difference means it diverged, and it asks for the primary's snapshot.
+  std::int64_t digest_every_ms = 1000;
 };
 
 struct Ack {
@@ -106,6 +111,8 @@ class ReorgService {
   std::vector<Envelope> observe_agents(const ServiceStep& in);
   void publish_changes(ServiceOutput& out, const StepReport& report, bool everything);
   void release_acks(const ServiceStep& in, ServiceOutput& out);
+  const ReplicaDigests& digests_now();
+  void check_digests(const ServiceStep& in, ServiceOutput& out);
 
   ServiceConfig config_;
   Organization org_;
@@ -132,6 +139,10 @@ class ReorgService {
     std::int64_t since_ms = 0; // when it was first reported, or when its entries were last sent again
   };
   std::map<std::string, Standstill> standstill_;      // backup id -> how long its index has not moved
+  std::optional<std::uint64_t> digest_index_;  // the log index digests_ are of
+  ReplicaDigests digests_{};
+  std::optional<std::int64_t> digest_ms_;       // when they were last computed on schedule
+  std::optional<std::uint64_t> checked_index_;  // the primary's index last compared with
 };
 
 }  // namespace cadre::reorg
