@@ -303,8 +303,8 @@ TEST_F(ReorgNodeTest, OnlyThePrimaryReadsEventsAndABackupThatTakesOverStartsTo) 
   backup.shutdown();
 }
 
-// Replicas in step report the same digests of their state (computed at most once a second,
-// at the index they report), and the backup never finds that it differs from the primary.
+// Replicas in step report the same digests of their state (computed once the log index has stood
+// still for 250 ms), and the backup never finds that it differs from the primary.
 TEST_F(ReorgNodeTest, ReplicasInStepReportEqualDigestsOfTheirState) {
   auto rt = dds::Topic<cadre_ReplicaStatus>::create(*pp_, dds::kReplicasTopic, cadre_ReplicaStatus_desc,
                                                     dds::profiles::state_topic());

@@ -311,8 +311,8 @@ TEST(ReorgService, ALaggingBackupGetsTheEntriesItLacksAgainOnlyOnceItsIndexStand
   }
 }
 
-// The digests of a replica's state are computed at most every digest_every_ms (1000 here) and
-// reported only while the log index stays where they were computed; replicas in step agree.
+// The digests of a replica's state are computed once its log index has stood still for
+// digest_quiet_ms (250) and reported only while it stays there; replicas in step agree.
 TEST(ReorgService, DigestsAreReportedAtTheIndexTheyAreOfAndAgreeOnReplicasInStep) {
   Replica a{"a", 10};
   Replica b{"b", 5};
@@ -323,7 +323,7 @@ TEST(ReorgService, DigestsAreReportedAtTheIndexTheyAreOfAndAgreeOnReplicasInStep
   ev.peers = {b.svc.status()};
   auto o = a.svc.step(ev);
   ASSERT_TRUE(o);
-  EXPECT_EQ(a.svc.status().digests, ReplicaDigests{}) << "the index moved 10 ms after the last digest";
+  EXPECT_EQ(a.svc.status().digests, ReplicaDigests{}) << "the index has just moved";
   ServiceStep sb;
   sb.now_ms = 1010;
   sb.peers = {a.svc.status()};
@@ -349,7 +349,15 @@ TEST(ReorgService, DigestsAreReportedAtTheIndexTheyAreOfAndAgreeOnReplicasInStep
   ServiceStep ev3 = go_event(3010, agents, 3);
   ev3.peers = {b.svc.status()};
   ASSERT_TRUE(a.svc.step(ev3));
+  EXPECT_EQ(a.svc.status().digests, ReplicaDigests{});
+  ServiceStep still = with_agents(3200, agents);
+  still.peers = {b.svc.status()};
+  ASSERT_TRUE(a.svc.step(still));
+  EXPECT_EQ(a.svc.status().digests, ReplicaDigests{}) << "the index stood still for 190 ms only";
+  still.now_ms = 3260;
+  ASSERT_TRUE(a.svc.step(still));
   const ReplicaDigests after = a.svc.status().digests;
+  ASSERT_NE(after, ReplicaDigests{});
   EXPECT_NE(after.state, at_a.state);
   EXPECT_NE(after.applied, at_a.applied);
   // A snapshot restores to the same digests.

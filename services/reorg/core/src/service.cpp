@@ -27,7 +27,7 @@ const ReplicaDigests& ReorgService::digests_now() {
 // A backup at the index the live primary it follows reports digests for compares its own with
 // them, once per index. Both are then on a batch boundary (the primary's status always is).
 void ReorgService::check_digests(const ServiceStep& in, ServiceOutput& out) {
-  if (config_.digest_every_ms <= 0 || needs_snapshot_ || log_.batch_open()) return;
+  if (config_.digest_quiet_ms <= 0 || needs_snapshot_ || log_.batch_open()) return;
   for (const ReplicaView& p : in.peers) {
     if (!p.alive || !p.primary || p.id == config_.replica_id || p.epoch != followed_epoch_) continue;
     if (p.digests == ReplicaDigests{} || p.last_index != log_.last_index() || checked_index_ == p.last_index) continue;
@@ -103,10 +103,13 @@ Result<ServiceOutput> ReorgService::step(const ServiceStep& in) {
   auto ok = primary_ ? as_primary(in, out) : as_backup(in, out);
   if (!ok) return std::unexpected(ok.error());
   if (!primary_) check_digests(in, out);
-  if (config_.digest_every_ms > 0 && !log_.batch_open() && digest_index_ != log_.last_index() &&
-      (!digest_ms_ || in.now_ms - *digest_ms_ >= config_.digest_every_ms)) {
+  if (quiet_index_ != log_.last_index()) {
+    quiet_index_ = log_.last_index();
+    quiet_since_ms_ = in.now_ms;
+  }
+  if (config_.digest_quiet_ms > 0 && !log_.batch_open() && digest_index_ != log_.last_index() &&
+      in.now_ms - quiet_since_ms_ >= config_.digest_quiet_ms) {
     (void)digests_now();
-    digest_ms_ = in.now_ms;
   }
   out.primary = primary_;
   out.epoch = epoch_;

@@ -53,11 +53,12 @@ struct ServiceConfig {
   // has stood still this long (before that they are taken to be in flight), and then again after
   // each further such interval while it does not move.
   std::int64_t resend_after_ms = 250;
-  // The digests of the state (replica.hpp, O(state)) are computed at most this often, at the log
-  // index of that step, and reported in status() while the index stays there; 0: never. A backup
-  // also computes them when the live primary it follows reports digests at the backup's own
-  // index: a difference means it diverged, and it asks for the primary's snapshot.
-  std::int64_t digest_every_ms = 1000;
+  // The digests of the state (replica.hpp, O(every goal instance kept)) are computed once the log
+  // index has stood still this long, and reported in status() while it stays there; 0: never.
+  // So they cost nothing under a steady load. A backup also computes them when the live primary
+  // it follows reports digests at the backup's own index: a difference means it diverged, and it
+  // asks for the primary's snapshot.
+  std::int64_t digest_quiet_ms = 250;
 };
 
 struct Ack {
@@ -141,7 +142,8 @@ class ReorgService {
   std::map<std::string, Standstill> standstill_;      // backup id -> how long its index has not moved
   std::optional<std::uint64_t> digest_index_;  // the log index digests_ are of
   ReplicaDigests digests_{};
-  std::optional<std::int64_t> digest_ms_;       // when they were last computed on schedule
+  std::uint64_t quiet_index_ = 0;               // the log index as of quiet_since_ms_
+  std::int64_t quiet_since_ms_ = 0;             // when the log index last changed
   std::optional<std::uint64_t> checked_index_;  // the primary's index last compared with
 };
 
