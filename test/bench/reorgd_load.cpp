@@ -15,16 +15,16 @@
 //                  acknowledged events for --seconds and prints
 //                  `result kind=K acked=N seconds=S rate=R rejected=K goals=G epoch=E`
 //   --mode spread  sends --spread-events events, waits until every one is acknowledged and
-//                  every patroller holds at least one goal, prints `ready agents=N goals=G`, and
-//                  keeps the agents alive until stdin closes or SIGTERM.
+//                  every patroller holds at least one goal (a patroller that joined after they
+//                  were placed gets one more patrol event of its own after 2 s), prints
+//                  `ready agents=N goals=G`, and keeps the agents alive until stdin closes or SIGTERM.
 //   --mode observe announces nothing, sends nothing: prints `T assigned GOAL AGENT EPOCH` and
 //                  `T withdrawn GOAL` (T: steady_clock microseconds, taken as soon as the waitset fires),
 //                  so the harness can time the service without cadre-test-agent's lease/5 poll.
 // --write-batch on (the default) sets Cyclone's Internal/WriteBatch for this process in --mode
 // rate (its CYCLONEDDS_URI config plus that one setting) and flushes every writer on each pump,
 // so the thousands of events a second travel several to a packet; `off` sends each one alone.
-// The other modes send little and never batch (in one of three --mode spread runs with 99
-// patrollers and batching, no patroller's state reached the service; not understood).
+// The other modes send little and never batch.
 // Progress lines go to stdout, one per line, flushed: `setup ...`, `second I acked N`, `result ...`.
 // Exit codes: 0 done, 1 DDS failure or timeout, 2 bad flags.
 #include <poll.h>
@@ -356,7 +356,30 @@ class Load {
       }
       return true;
     };
-    if (auto ok = until(every_patroller_holds, "a goal on every patroller"); !ok) return ok;
+    // A patroller whose state reached the service after the spread events were placed gets no
+    // goal from them (the IED policy keeps assignments where they are): after 2 s without one on
+    // every patroller, one more patrol event per patroller without a goal, as often as needed.
+    const std::int64_t give_up = now_ms() + o_.setup_timeout_ms;
+    while (true) {
+      const std::int64_t wait_until = now_ms() + 2000;
+      while (!every_patroller_holds() && now_ms() < wait_until) {
+        if (g_stop.load()) return cadre::fail(cadre::ErrorCode::kInternal, "stopped while waiting for the goals");
+        if (auto ok = pump(50); !ok) return ok;
+      }
+      if (every_patroller_holds()) break;
+      if (now_ms() > give_up) {
+        return cadre::fail(cadre::ErrorCode::kInternal, "timed out waiting for a goal on every patroller");
+      }
+      std::set<std::string> holders;
+      for (const auto& [g, h] : held_) holders.insert(h.agent);
+      int more = 0;
+      for (const auto& a : agents_) {
+        if (a.msg.agent.id.value() == laptop_ || holders.contains(a.msg.agent.id.value())) continue;
+        if (auto ok = send_patrol(divide); !ok) return ok;
+        ++more;
+      }
+      say(fmt::format("setup {} patrollers without a goal: {} more patrol events", more, more));
+    }
     say(fmt::format("ready agents={} goals={} rejected={} epoch={}", agents_.size(), held_.size(), rejected_, epoch_));
     bool stdin_open = true;
     while (!g_stop.load() && stdin_open) {
