@@ -4,6 +4,7 @@
 #include <poll.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -70,7 +71,9 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "cadre-test-agent: {}\n", agent.error().message);
     return agent.error().code == cadre::ErrorCode::kInvalidInput ? 2 : 1;
   }
-  const int period = static_cast<int>(std::max<std::int64_t>(1, config.lease_ms / 5));
+  // The loop looks at the readers every 20 ms (cadre-bridge's default tick), or every lease/5 if
+  // that is shorter: an assignment is followed within 20 ms, and liveliness is asserted in time.
+  const int period = static_cast<int>(std::clamp<std::int64_t>(config.lease_ms / 5, 1, 20));
   bool stdin_open = true;
   std::string buffer;
   while (!g_stop.load()) {
