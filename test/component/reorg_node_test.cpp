@@ -97,6 +97,36 @@ class ReorgNodeTest : public ::testing::Test {
     return c;
   }
 
+  // Another replica of this test's domain, running in a thread of its own until stop().
+  struct Running {
+    reorg::node::ReorgNode node;
+    std::atomic<bool> stop_flag{false};
+    bool ok = true;
+    std::thread runner;
+    // Whether run() returned without an error.
+    bool stop() {
+      stop_flag.store(true);
+      if (runner.joinable()) runner.join();
+      node.shutdown();
+      return ok;
+    }
+    ~Running() { (void)stop(); }
+  };
+  std::unique_ptr<Running> start_replica(const std::string& id, std::int32_t strength) {
+    auto c = replica_config(id, strength, 1000, id + ": ");
+    if (!c) {
+      ADD_FAILURE() << c.error().message;
+      return nullptr;
+    }
+    auto r = std::make_unique<Running>();
+    if (auto ok = r->node.configure(std::move(*c)); !ok) {
+      ADD_FAILURE() << ok.error().message;
+      return nullptr;
+    }
+    r->runner = std::thread{[p = r.get()] { p->ok = p->node.run(p->stop_flag).has_value(); }};
+    return r;
+  }
+
   // An agent of this test: its own writer (MANUAL_BY_PARTICIPANT liveliness, asserted in pump()).
   void announce(const reorg::Agent& a) {
     auto w = dds::Writer<cadre_AgentState>::create(*pp_, *agents_topic_,
@@ -274,13 +304,9 @@ TEST_F(ReorgNodeTest, OnlyThePrimaryReadsEventsAndABackupThatTakesOverStartsTo) 
   };
   ASSERT_TRUE(pump([&] { return node_.primary() && matched() == 1; })) << log_text();
 
-  auto c = replica_config("r2", 5, 1000, "r2: ");
-  ASSERT_TRUE(c) << c.error().message;
-  reorg::node::ReorgNode backup;
-  ASSERT_TRUE(backup.configure(std::move(*c)));
-  std::atomic<bool> stop_backup{false};
-  bool backup_ok = true;
-  std::thread backup_runner{[&] { backup_ok = backup.run(stop_backup).has_value(); }};
+  auto r2 = start_replica("r2", 5);
+  ASSERT_TRUE(r2);
+  const reorg::node::ReorgNode& backup = r2->node;
 
   // r2 follows r1 (same epoch) and has closed the readers it opened while it saw no primary.
   EXPECT_TRUE(pump([&] { return backup.epoch() == node_.epoch() && !backup.primary() && matched() == 1; }))
@@ -297,10 +323,7 @@ TEST_F(ReorgNodeTest, OnlyThePrimaryReadsEventsAndABackupThatTakesOverStartsTo) 
     EXPECT_EQ(acks_seen_.back().epoch, backup.epoch());
     EXPECT_EQ(acks_seen_.back().replica.value(), "r2");
   }
-  stop_backup.store(true);
-  backup_runner.join();
-  EXPECT_TRUE(backup_ok);
-  backup.shutdown();
+  EXPECT_TRUE(r2->stop());
 }
 
 // Replicas in step report the same digests of their state (computed once the log index has stood
@@ -319,13 +342,8 @@ TEST_F(ReorgNodeTest, ReplicasInStepReportEqualDigestsOfTheirState) {
     });
   };
   ASSERT_TRUE(pump([&] { return node_.primary(); })) << log_text();
-  auto c = replica_config("r2", 5, 1000, "r2: ");
-  ASSERT_TRUE(c) << c.error().message;
-  reorg::node::ReorgNode backup;
-  ASSERT_TRUE(backup.configure(std::move(*c)));
-  std::atomic<bool> stop_backup{false};
-  bool backup_ok = true;
-  std::thread backup_runner{[&] { backup_ok = backup.run(stop_backup).has_value(); }};
+  auto r2 = start_replica("r2", 5);
+  ASSERT_TRUE(r2);
 
   announce(laptop());
   ASSERT_TRUE(pump([&] { return goal_of("InteractWithUser") != 0; })) << log_text();
@@ -347,10 +365,7 @@ TEST_F(ReorgNodeTest, ReplicasInStepReportEqualDigestsOfTheirState) {
     EXPECT_NE(status.at("r1").applied_digest, 0u);
   }
   EXPECT_FALSE(logged("differs from primary")) << log_text();
-  stop_backup.store(true);
-  backup_runner.join();
-  EXPECT_TRUE(backup_ok);
-  backup.shutdown();
+  EXPECT_TRUE(r2->stop());
 }
 
 // The primary keeps only the newest kept_final_goals final goals registered: a goals reader that
