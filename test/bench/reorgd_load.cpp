@@ -37,7 +37,6 @@
 #include <cstdlib>
 #include <deque>
 #include <map>
-#include <set>
 #include <optional>
 #include <set>
 #include <string>
@@ -348,13 +347,16 @@ class Load {
     }
     const std::uint64_t last = next_seq_ - 1;
     if (auto ok = until([&] { return acked_ >= last; }, "the spread events' acks"); !ok) return ok;
-    auto every_patroller_holds = [&] {
+    // The patrollers that hold no goal now.
+    auto without_goal = [&] {
       std::set<std::string> holders;
       for (const auto& [g, h] : held_) holders.insert(h.agent);
+      std::vector<std::string> out;
       for (const auto& a : agents_) {
-        if (a.msg.agent.id.value() != laptop_ && !holders.contains(a.msg.agent.id.value())) return false;
+        const std::string& id = a.msg.agent.id.value();
+        if (id != laptop_ && !holders.contains(id)) out.push_back(id);
       }
-      return true;
+      return out;
     };
     // A patroller whose state reached the service after the spread events were placed gets no
     // goal from them (the IED policy keeps assignments where they are): after 2 s without one on
@@ -362,23 +364,19 @@ class Load {
     const std::int64_t give_up = now_ms() + o_.setup_timeout_ms;
     while (true) {
       const std::int64_t wait_until = now_ms() + 2000;
-      while (!every_patroller_holds() && now_ms() < wait_until) {
+      while (!without_goal().empty() && now_ms() < wait_until) {
         if (g_stop.load()) return cadre::fail(cadre::ErrorCode::kInternal, "stopped while waiting for the goals");
         if (auto ok = pump(50); !ok) return ok;
       }
-      if (every_patroller_holds()) break;
+      const std::vector<std::string> idle = without_goal();
+      if (idle.empty()) break;
       if (now_ms() > give_up) {
         return cadre::fail(cadre::ErrorCode::kInternal, "timed out waiting for a goal on every patroller");
       }
-      std::set<std::string> holders;
-      for (const auto& [g, h] : held_) holders.insert(h.agent);
-      int more = 0;
-      for (const auto& a : agents_) {
-        if (a.msg.agent.id.value() == laptop_ || holders.contains(a.msg.agent.id.value())) continue;
+      for (std::size_t i = 0; i < idle.size(); ++i) {
         if (auto ok = send_patrol(divide); !ok) return ok;
-        ++more;
       }
-      say(fmt::format("setup {} patrollers without a goal: {} more patrol events", more, more));
+      say(fmt::format("setup {} patrollers without a goal: as many more patrol events", idle.size()));
     }
     say(fmt::format("ready agents={} goals={} rejected={} epoch={}", agents_.size(), held_.size(), rejected_, epoch_));
     bool stdin_open = true;
