@@ -76,6 +76,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)  # rob
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 pkg_check_modules(LEMON REQUIRED IMPORTED_TARGET lemon)
+pkg_check_modules(RAFT REQUIRED IMPORTED_TARGET raft)   # libraft 0.15: services/reorg/raft
 find_library(GLPK_LIBRARY glpk REQUIRED)
 find_path(GLPK_INCLUDE_DIR glpk.h REQUIRED)
 add_library(cadre_glpk INTERFACE)

@@ -20,7 +20,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev libcli11-dev libfmt-dev libspdlog-dev nlohmann-json3-dev
   liblemon-dev libglpk-dev libeigen3-dev
-  libsqlite3-dev libsystemd-dev
+  libsqlite3-dev libsystemd-dev libraft-dev
   cyclonedds-dev cyclonedds-tools libcycloneddsidl0
   libopencv-dev libreadline-dev libncurses-dev
   iproute2 tmux procps

@@ -1,6 +1,7 @@
 add_subdirectory(core)
 add_subdirectory(config)
 add_subdirectory(plan)
+add_subdirectory(raft)
 add_subdirectory(journal)
 add_subdirectory(dds)
 add_subdirectory(app)

@@ -19,3 +19,7 @@ cadre_add_test(NAME service_test SRCS service_test.cpp DEPS cadre::reorg_core ca
 foreach(part arcos can camera bridge_core sim console)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake OPTIONAL)
 endforeach()
+# Raft under cadre-reorgd (services/reorg/raft, journal, core/replicated): one fragment each.
+foreach(part raft_store raft_codec replicated raft_sim)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake OPTIONAL)
+endforeach()
