@@ -2,42 +2,17 @@
 
 #include <sqlite3.h>
 
+#include "sqlite_util.hpp"
+
 namespace cadre::reorg {
 
 namespace {
-// The one place where SQLite return codes become errors.
-Result<void> check(sqlite3* db, int rc, std::string_view what) {
-  if (rc == SQLITE_OK || rc == SQLITE_DONE || rc == SQLITE_ROW) return {};
-  return fail(ErrorCode::kIo, "journal: {}: {} ({})", what, db != nullptr ? sqlite3_errmsg(db) : sqlite3_errstr(rc), rc);
-}
-
-// RAII prepared statement.
-class Statement {
- public:
-  Statement(sqlite3* db, const char* sql) : db_(db) { rc_ = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr); }
-  ~Statement() { sqlite3_finalize(stmt_); }
-  Statement(const Statement&) = delete;
-  Statement& operator=(const Statement&) = delete;
-  [[nodiscard]] Result<void> ready() const { return check(db_, rc_, "prepare"); }
-  sqlite3_stmt* get() { return stmt_; }
-
- private:
-  sqlite3* db_;
-  sqlite3_stmt* stmt_ = nullptr;
-  int rc_;
-};
-
-Result<void> bind_text(sqlite3* db, sqlite3_stmt* s, int i, const std::string& text) {
-  return check(db, sqlite3_bind_text(s, i, text.data(), static_cast<int>(text.size()), SQLITE_TRANSIENT), "bind");
-}
-Result<void> bind_u64(sqlite3* db, sqlite3_stmt* s, int i, std::uint64_t v) {
-  return check(db, sqlite3_bind_int64(s, i, static_cast<sqlite3_int64>(v)), "bind");
-}
-std::string column_text(sqlite3_stmt* s, int i) {
-  const unsigned char* t = sqlite3_column_text(s, i);
-  return t == nullptr ? std::string{} : std::string{reinterpret_cast<const char*>(t),  // NOLINT: SQLite's text is UTF-8 bytes
-                                                    static_cast<std::size_t>(sqlite3_column_bytes(s, i))};
-}
+// The SQLite seam (check(), Statement, binds) is shared with sqlite_raft_store.cpp.
+using sqlite::bind_text;
+using sqlite::bind_u64;
+using sqlite::check;
+using sqlite::column_text;
+using sqlite::Statement;
 }  // namespace
 
 #define CADRE_JOURNAL_TRY(expr)                  \
