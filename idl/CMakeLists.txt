@@ -11,7 +11,7 @@ set(CADRE_IDL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/cadre/objects.idl
   ${CMAKE_CURRENT_SOURCE_DIR}/cadre/commands.idl
   ${CMAKE_CURRENT_SOURCE_DIR}/cadre/replicas.idl
-  ${CMAKE_CURRENT_SOURCE_DIR}/cadre/replication.idl)
+  ${CMAKE_CURRENT_SOURCE_DIR}/cadre/raft.idl)
 
 idlc_generate(TARGET cadre_idl_generated
   FILES ${CADRE_IDL_FILES}

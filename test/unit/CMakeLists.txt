@@ -11,15 +11,11 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/dds_tests.cmake OPTIONAL)
 
 cadre_add_test(NAME control_test SRCS control_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
 cadre_add_test(NAME codec_test SRCS codec_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
-cadre_add_test(NAME replica_test SRCS replica_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
-cadre_add_test(NAME journal_test SRCS journal_test.cpp
-  DEPS cadre::reorg_journal cadre::testing SQLite::SQLite3 LABELS unit)
-cadre_add_test(NAME service_test SRCS service_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
 # Robot bridge units: each component's tests in its own file (present once the component is).
 foreach(part arcos can camera bridge_core sim console)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake OPTIONAL)
 endforeach()
 # Raft under cadre-reorgd (services/reorg/raft, journal, core/replicated): one fragment each.
-foreach(part raft_store raft_codec replicated raft_sim)
+foreach(part raft_store raft_codec replicated raft_sim raft_fixture_sim)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake OPTIONAL)
 endforeach()

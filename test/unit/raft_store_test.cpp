@@ -21,7 +21,6 @@
 
 #include <gtest/gtest.h>
 
-#include "cadre/reorg/journal/sqlite_journal.hpp"
 #include "cadre/reorg/journal/sqlite_raft_store.hpp"
 
 namespace cadre::reorg::raft {
@@ -642,10 +641,11 @@ TEST_F(SqliteRaftStoreTest, FileThatIsNotADatabaseIsRefusedAndLeftAlone) {
 }
 
 TEST_F(SqliteRaftStoreTest, JournalOfTheOldProtocolIsRefusedWithAMoveItAwayMessage) {
-  {
-    auto old = SqliteJournal::open(db());  // the old replication protocol's journal, as it writes it
-    ASSERT_TRUE(old) << old.error().message;
-  }
+  // The old replication protocol's journal, with the schema it wrote (WAL, three tables).
+  raw_exec(db(),
+           "PRAGMA journal_mode=WAL; CREATE TABLE entries (idx INTEGER PRIMARY KEY, doc TEXT NOT NULL);"
+           "CREATE TABLE snapshot (id INTEGER PRIMARY KEY CHECK (id = 1), doc TEXT NOT NULL);"
+           "CREATE TABLE meta (key TEXT PRIMARY KEY, value INTEGER NOT NULL);");
   auto s = SqliteRaftStore::open(db());
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error().code, ErrorCode::kInvalidInput);

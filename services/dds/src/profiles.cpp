@@ -8,6 +8,8 @@ Qos owned_topic() { return state_topic().exclusive_ownership(); }
 
 Qos queue_topic() { return Qos{}.reliable().transient_local().keep_last(1); }
 
+Qos raft_topic() { return Qos{}.reliable().keep_last(256); }
+
 Qos liveliness_writer(std::string_view id, Duration lease) {
   return Qos{}.liveliness(LivelinessKind::kManualByParticipant, lease).autodispose(false).user_data(id);
 }

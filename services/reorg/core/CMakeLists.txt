@@ -8,10 +8,8 @@ cadre_add_library(NAME reorg_core
     src/organization.cpp
     src/control.cpp
     src/codec.cpp
-    src/replica.cpp
-    src/digest.cpp
-    src/journal.cpp
-    src/service.cpp
+    src/replicated.cpp
+    src/intake.cpp
     src/reorganizer.cpp
     src/reorganizer_flow.cpp
     src/reorganizer_mip.cpp

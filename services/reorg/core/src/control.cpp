@@ -249,6 +249,9 @@ Result<ControlComponent::Plan> ControlComponent::plan(const Input& input) {
           },
           [&](const PinGoal& pin) -> Result<Plan> {
             const GoalInstance* g = tree_->find(pin.goal);
+            if (g == nullptr && tree_->forgotten(pin.goal)) {
+              return fail(ErrorCode::kConflict, "goal {} is final (and forgotten)", pin.goal);
+            }
             if (g == nullptr) return fail(ErrorCode::kNotFound, "unknown goal {}", pin.goal);
             const GoalClass* cls = org_->goals.find_goal(g->cls);
             if (cls == nullptr || !cls->is_leaf()) {
@@ -438,6 +441,25 @@ Result<StepReport> ControlComponent::run(Plan plan) {
                        report.withdrawn.size()));
   }
   return report;
+}
+
+std::vector<GoalInstance> ControlComponent::forget_final(std::span<const GoalId> ids) {
+  CADRE_EXPECTS(!deferred_);
+  std::vector<GoalInstance> out;
+  // A pinned instance stays: UnpinGoal on it still changes the pins policy (by class and
+  // parameters), so it must still be found.
+  const auto pinned = [this](GoalId id) { return goal_pins_.contains(id); };
+  for (GoalId id : ids) {
+    std::vector<GoalInstance> gone = tree_->forget(id, pinned);
+    for (GoalInstance& g : gone) {
+      potential_when_assigned_.erase(g.id);  // kept for assignments only; a final goal has none
+      out.push_back(std::move(g));
+    }
+  }
+#ifndef NDEBUG
+  for (const auto& a : assignments_) CADRE_EXPECTS(tree_->find(a.goal) != nullptr);
+#endif
+  return out;
 }
 
 ControlState ControlComponent::state() const {

@@ -402,6 +402,10 @@ Result<ActiveChanges> GoalTree::occurred(const AppEvent& event) {
   const EventClass* ev = model_.find_event(event.cls);
   if (ev == nullptr) return fail(ErrorCode::kNotFound, "unknown event class '{}'", event.cls);
   const GoalInstance* pursued = find(event.pursued);
+  if (pursued == nullptr && forgotten(event.pursued)) {
+    return fail(ErrorCode::kConflict, "event '{}' while pursuing goal {}, which is final (and forgotten), not active",
+                event.cls, event.pursued);
+  }
   if (pursued == nullptr) return fail(ErrorCode::kNotFound, "event '{}' names unknown goal {}", event.cls, event.pursued);
   if (pursued->state != GoalState::kActive) {
     return fail(ErrorCode::kConflict, "event '{}' while pursuing goal {} ({}), which is {}, not active", event.cls,
@@ -461,6 +465,9 @@ Result<ActiveChanges> GoalTree::occurred(const AppEvent& event) {
 
 Result<ActiveChanges> GoalTree::achieved(GoalId goal) {
   const GoalInstance* g = find(goal);
+  if (g == nullptr && forgotten(goal)) {
+    return fail(ErrorCode::kConflict, "achieved: goal {} is final (and forgotten), not active", goal);
+  }
   if (g == nullptr) return fail(ErrorCode::kNotFound, "achieved: unknown goal {}", goal);
   const GoalClass* cls = model_.find_goal(g->cls);
   if (cls == nullptr || !cls->is_leaf()) {
@@ -478,6 +485,9 @@ Result<ActiveChanges> GoalTree::achieved(GoalId goal) {
 
 Result<ActiveChanges> GoalTree::failed(GoalId goal) {
   const GoalInstance* g = find(goal);
+  if (g == nullptr && forgotten(goal)) {
+    return fail(ErrorCode::kConflict, "failed: goal {} is already final (and forgotten)", goal);
+  }
   if (g == nullptr) return fail(ErrorCode::kNotFound, "failed: unknown goal {}", goal);
   const GoalClass* cls = model_.find_goal(g->cls);
   if (cls == nullptr || !cls->is_leaf()) {
@@ -491,6 +501,62 @@ Result<ActiveChanges> GoalTree::failed(GoalId goal) {
   set_state(goal, GoalState::kFailed, p);
   settle(p);
   return finish(p);
+}
+
+// --- forgetting final instances (the rules are in the header) --------------------------------
+
+bool GoalTree::forgettable(GoalId id) const {
+  const GoalInstance* g = find(id);
+  if (g == nullptr || !is_final(g->state) || !g->children.empty()) return false;  // (a)
+  if (g->parent) {                                                                 // (b)
+    const GoalInstance& parent = instances_.at(*g->parent);
+    if (!is_final(parent.state) && g->state != GoalState::kRemoved) {
+      auto it = child_states_.find(parent.id.value);
+      if (it == child_states_.end() || it->second[slot(g->state)] < 2) return false;
+    }
+  }
+  if (g->state == GoalState::kFailed) {                                            // (c)
+    for (std::size_t i = 0; i < model_.precedences.size(); ++i) {
+      if (model_.precedences[i].before != g->cls) continue;
+      for (const GoalInstance* cur = g->parent ? find(*g->parent) : nullptr; cur != nullptr;
+           cur = cur->parent ? find(*cur->parent) : nullptr) {
+        if (cur->cls != precedence_lca_[i] || is_final(cur->state)) continue;
+        auto it = precedence_scopes_.find({i, cur->id});
+        if (it == precedence_scopes_.end() || it->second.failed < 2) return false;
+      }
+    }
+  }
+  return true;
+}
+
+std::vector<GoalInstance> GoalTree::forget(GoalId id, const std::function<bool(GoalId)>& keep) {
+  std::vector<GoalInstance> out;
+  const GoalInstance* top = find(id);
+  if (top == nullptr || !is_final(top->state)) return out;
+  forget_subtree(id, keep, out);
+  std::sort(out.begin(), out.end(), [](const GoalInstance& a, const GoalInstance& b) { return a.id < b.id; });
+  return out;
+}
+
+void GoalTree::forget_subtree(GoalId id, const std::function<bool(GoalId)>& keep, std::vector<GoalInstance>& out) {
+  // Under a final instance everything is final once settled (a live one would just stay, and
+  // so its ancestors); the depth is at most the class tree's.
+  const std::vector<GoalId> children = instances_.at(id).children;  // a copy: forgetting edits it
+  for (GoalId c : children) forget_subtree(c, keep, out);
+  if ((keep && keep(id)) || !forgettable(id)) return;
+  GoalInstance& g = instances_.at(id);
+  index(g, false);  // while its ancestors are still there: the precedence counts walk them
+  if (g.parent) {
+    std::vector<GoalId>& siblings = instances_.at(*g.parent).children;
+    auto it = std::find(siblings.begin(), siblings.end(), id);
+    CADRE_EXPECTS(it != siblings.end());
+    siblings.erase(it);
+  }
+  if (auto it = child_states_.find(id.value); it != child_states_.end()) {
+    for (std::size_t n : it->second) CADRE_EXPECTS(n == 0);  // its children have gone first
+    child_states_.erase(it);
+  }
+  out.push_back(std::move(instances_.extract(id).mapped()));
 }
 
 const GoalInstance* GoalTree::find(GoalId id) const {
@@ -507,7 +573,8 @@ std::vector<GoalId> GoalTree::active_leaves() const { return {active_leaves_.beg
 
 Result<GoalTree> GoalTree::restore(const GoalModel& model, std::vector<GoalInstance> instances, GoalId next_id) {
   GoalTree tree{model};
-  tree.started_ = !instances.empty();
+  // Ids were issued (next_id > 1): started, even if every instance has been forgotten since.
+  tree.started_ = !instances.empty() || next_id.value > 1;
   tree.next_id_ = next_id.value;
   for (auto& g : instances) {
     if (g.id.value == 0 || g.id.value >= next_id.value) {

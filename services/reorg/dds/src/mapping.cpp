@@ -306,12 +306,15 @@ Input to_input(const EventBody& body) {
   return std::visit([](const auto& b) -> Input { return b; }, body);
 }
 
-Envelope to_envelope(const EventMessage& m) { return Envelope{m.source.value(), m.seq, to_input(m.body)}; }
+Envelope to_envelope(const EventMessage& m) {
+  return Envelope{m.source.value(), m.seq, to_input(m.body), m.incarnation};
+}
 
 OwnedSample<cadre_Event> to_wire(const EventMessage& m) {
   OwnedSample<cadre_Event> s{cadre_Event_desc};
   s->source_id = dup(m.source.value());
   s->seq = m.seq;
+  s->incarnation = m.incarnation;
   std::visit(
       [&s](const auto& b) {
         using B = std::decay_t<decltype(b)>;
@@ -336,7 +339,7 @@ Result<EventMessage> from_wire(const cadre_Event& w) {
   CADRE_WIRE_GET(source, id_field(w.source_id, "source_id"), first);
   CADRE_WIRE_GET(seq, positive(w.seq, "seq"), first);
   const std::string head = fmt::format("event {}#{}", source, seq);
-  EventMessage m{SenderId{source}, seq, GoalAchieved{}};
+  EventMessage m{SenderId{source}, seq, GoalAchieved{}, w.incarnation};
   CADRE_WIRE_GET(goal, positive(w.pursued_goal, "pursued_goal"), head);
   switch (const std::int64_t kind = raw_value(w.kind)) {
     case k(cadre_EVENT_APP): {
@@ -541,7 +544,7 @@ bool input_fits(CommandKind kind, const Input& in) {
   return false;
 }
 
-Envelope to_envelope(const CommandMessage& m) { return Envelope{m.console.value(), m.seq, m.input}; }
+Envelope to_envelope(const CommandMessage& m) { return Envelope{m.console.value(), m.seq, m.input, m.incarnation}; }
 
 namespace {
 cadre_CommandKind to_wire(CommandKind kind) {
@@ -589,6 +592,7 @@ OwnedSample<cadre_OperatorCommand> to_wire(const CommandMessage& m) {
   OwnedSample<cadre_OperatorCommand> s{cadre_OperatorCommand_desc};
   s->console_id = dup(m.console.value());
   s->seq = m.seq;
+  s->incarnation = m.incarnation;
   s->kind = to_wire(m.kind);
   std::string_view agent, role, capability, event_class, object;
   Params params;
@@ -645,6 +649,7 @@ Result<CommandMessage> from_wire(const cadre_OperatorCommand& w) {
   CommandMessage m;
   m.console = SenderId{console};
   m.seq = seq;
+  m.incarnation = w.incarnation;
   m.kind = *kind;
   CADRE_WIRE_GET(note, text_field(w.note, "note", kMaxTextLength), head);
   m.note = std::move(note);
@@ -719,6 +724,8 @@ OwnedSample<cadre_Ack> to_wire(const AckMessage& m) {
   s->replica_id = dup(m.replica.value());
   s->rejected_seq = m.rejected_seq;
   s->rejected_reason = dup(m.rejected_reason);
+  s->incarnation = m.incarnation;
+  s->min_incarnation = m.min_incarnation;
   return s;
 }
 
@@ -731,7 +738,8 @@ Result<AckMessage> from_wire(const cadre_Ack& w) {
                 w.applied);
   }
   CADRE_WIRE_GET(reason, text_field(w.rejected_reason, "rejected_reason", kMaxTextLength), head);
-  return AckMessage{SenderId{source}, w.applied, w.epoch, ReplicaId{replica}, w.rejected_seq, std::move(reason)};
+  return AckMessage{SenderId{source}, w.applied,          w.epoch,         ReplicaId{replica},
+                    w.rejected_seq,   std::move(reason), w.incarnation, w.min_incarnation};
 }
 
 // --- replicas -----------------------------------------------------------------------------------
@@ -744,8 +752,10 @@ OwnedSample<cadre_ReplicaStatus> to_wire(const ReplicaStatusMessage& m) {
   s->last_index = m.last_index;
   s->applied_digest = m.applied_digest;
   s->state_digest = m.state_digest;
-  s->strength = m.strength;
-  s->needs_snapshot = m.needs_snapshot;
+  s->leader_id = dup(m.leader.value());
+  s->commit_index = m.commit_index;
+  alloc_seq<dds_sequence_string, char*>(s->members, m.members.size());
+  for (std::size_t i = 0; i < m.members.size(); ++i) s->members._buffer[i] = dup(m.members[i]);
   return s;
 }
 
@@ -753,115 +763,17 @@ Result<ReplicaStatusMessage> from_wire(const cadre_ReplicaStatus& w) {
   const std::string head = fmt::format("replica status '{}'", key_text(view(w.replica_id)));
   CADRE_WIRE_GET(replica, id_field(w.replica_id, "replica_id"), head);
   CADRE_WIRE_GET(primary, bool_field(w.primary, "primary"), head);
-  CADRE_WIRE_GET(needs_snapshot, bool_field(w.needs_snapshot, "needs_snapshot"), head);
-  return ReplicaStatusMessage{ReplicaId{replica}, w.epoch, primary, w.last_index,
-                              w.applied_digest, w.state_digest, w.strength, needs_snapshot};
-}
-
-// --- replication --------------------------------------------------------------------------------
-
-namespace {
-// A JSON payload: bounded before it is parsed; parse errors are values (no exception escapes).
-Result<nlohmann::json> json_field(const char* s, std::string_view field, std::size_t limit) {
-  const std::string_view v = view(s);
-  if (v.empty()) return fail(ErrorCode::kInvalidInput, "{} is empty", field);
-  if (v.size() > limit) return fail(ErrorCode::kTooLarge, "{} is {} bytes long (limit {})", field, v.size(), limit);
-  nlohmann::json j = nlohmann::json::parse(v.begin(), v.end(), nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded()) return fail(ErrorCode::kInvalidInput, "{} is not valid JSON", field);
-  return j;
-}
-}  // namespace
-
-namespace {
-void fill(cadre_LogEntry& s, const LogEntry& e) {
-  s.index = e.index;
-  s.epoch = e.epoch;
-  s.source = dup(e.envelope.source);
-  s.seq = e.envelope.seq;
-  s.input = dup(input_json(e));
-  s.closes_batch = e.closes_batch;
-}
-}  // namespace
-
-OwnedSample<cadre_LogEntry> to_wire(const LogEntry& e) {
-  OwnedSample<cadre_LogEntry> s{cadre_LogEntry_desc};
-  fill(*s, e);
-  return s;
-}
-
-OwnedSample<cadre_LogBatch> to_wire(std::span<const LogEntry> entries) {
-  CADRE_EXPECTS(!entries.empty() && entries.size() <= kMaxLogBatch);
-  OwnedSample<cadre_LogBatch> s{cadre_LogBatch_desc};
-  s->first_index = entries.front().index;
-  alloc_seq<dds_sequence_cadre_LogEntry, cadre_LogEntry>(s->entries, entries.size());
-  for (std::size_t i = 0; i < entries.size(); ++i) fill(s->entries._buffer[i], entries[i]);
-  return s;
-}
-
-Result<std::vector<LogEntry>> from_wire(const cadre_LogBatch& w) {
-  const std::string head = fmt::format("log batch {}", w.first_index);
-  CADRE_WIRE_CHECK(seq_shape(w.entries, "entries", kMaxLogBatch), head);
-  if (w.entries._length == 0) return fail(ErrorCode::kInvalidInput, "{}: no entries", head);
-  std::vector<LogEntry> out;
-  out.reserve(w.entries._length);
-  for (std::uint32_t i = 0; i < w.entries._length; ++i) {
-    auto e = from_wire(w.entries._buffer[i]);
-    if (!e) return fail(e.error().code, "{}: {}", head, e.error().message);
-    if (e->index != w.first_index + i) {
-      return fail(ErrorCode::kInvalidInput, "{}: entry {} has index {}, expected {}", head, i, e->index,
-                  w.first_index + i);
-    }
-    out.push_back(std::move(*e));
+  ReplicaStatusMessage m{ReplicaId{replica}, w.epoch, primary, w.last_index, w.applied_digest, w.state_digest};
+  if (!view(w.leader_id).empty()) {
+    CADRE_WIRE_GET(leader, id_field(w.leader_id, "leader_id"), head);
+    m.leader = ReplicaId{leader};
   }
-  return out;
-}
-
-Result<LogEntry> from_wire(const cadre_LogEntry& w) {
-  const std::string head = fmt::format("log entry {}", w.index);
-  CADRE_WIRE_GET(index, positive(w.index, "index"), head);
-  CADRE_WIRE_GET(epoch, positive(w.epoch, "epoch"), head);
-  CADRE_WIRE_GET(source, id_field(w.source, "source"), head);
-  CADRE_WIRE_GET(seq, positive(w.seq, "seq"), head);
-  CADRE_WIRE_GET(json, json_field(w.input, "input", kMaxInputJson), head);
-  CADRE_WIRE_GET(input, decode_input(json), head + ": input");
-  // The text as it came (it parsed, and decoded to this input): the journal keeps it as it is.
-  return LogEntry{index, epoch, Envelope{std::move(source), seq, std::move(input)}, w.closes_batch, std::string{w.input}};
-}
-
-OwnedSample<cadre_Snapshot> to_wire(const SnapshotMessage& m) {
-  OwnedSample<cadre_Snapshot> s{cadre_Snapshot_desc};
-  s->replica_id = dup(m.from.value());
-  s->epoch = m.epoch;
-  s->last_index = m.snapshot.last_index;
-  alloc_seq<dds_sequence_cadre_SourceWatermark, cadre_SourceWatermark>(s->watermarks, m.snapshot.watermarks.size());
-  std::size_t i = 0;
-  for (const auto& [source, applied] : m.snapshot.watermarks) {
-    s->watermarks._buffer[i].source = dup(source);
-    s->watermarks._buffer[i].applied = applied;
-    ++i;
+  m.commit_index = w.commit_index;
+  CADRE_WIRE_CHECK(seq_shape(w.members, "members", kMaxListLength), head);
+  for (std::uint32_t i = 0; i < w.members._length; ++i) {
+    CADRE_WIRE_GET(member, text_field(w.members._buffer[i], fmt::format("members[{}]", i), kMaxIdLength + 16), head);
+    m.members.push_back(std::move(member));
   }
-  s->state = dup(encode(m.snapshot.state).dump());
-  return s;
-}
-
-Result<SnapshotMessage> from_wire(const cadre_Snapshot& w) {
-  const std::string head = fmt::format("snapshot from '{}'", key_text(view(w.replica_id)));
-  CADRE_WIRE_GET(from, id_field(w.replica_id, "replica_id"), head);
-  CADRE_WIRE_GET(epoch, positive(w.epoch, "epoch"), head);
-  CADRE_WIRE_CHECK(seq_shape(w.watermarks, "watermarks", kMaxSources), head);
-  SnapshotMessage m;
-  m.from = ReplicaId{from};
-  m.epoch = epoch;
-  m.snapshot.last_index = w.last_index;
-  for (std::uint32_t i = 0; i < w.watermarks._length; ++i) {
-    CADRE_WIRE_GET(source, id_field(w.watermarks._buffer[i].source, fmt::format("watermarks[{}]", i)), head);
-    if (!m.snapshot.watermarks.emplace(source, w.watermarks._buffer[i].applied).second) {
-      return fail(ErrorCode::kInvalidInput, "{}: source '{}' appears twice in watermarks", head, source);
-    }
-  }
-  CADRE_WIRE_GET(json, json_field(w.state, "state", kMaxSnapshotJson), head);
-  CADRE_WIRE_GET(state, decode_state(json), head + ": state");
-  m.snapshot.state = std::move(state);
   return m;
 }
 

@@ -1,6 +1,5 @@
 // Private to cadre::reorg_journal: the one seam where SQLite return codes become cadre errors, and
-// the small RAII pieces (prepared statement, transaction) that sqlite_journal.cpp and
-// sqlite_raft_store.cpp share.
+// the small RAII pieces (prepared statement, transaction) that sqlite_raft_store.cpp uses.
 //
 //   Statement insert{db, "INSERT INTO t (a) VALUES (?1)", who};
 //   if (auto ok = insert.ready(); !ok) return ok;

@@ -30,21 +30,23 @@ inline constexpr std::string_view kCommandsTopic = "cadre/commands";        // O
 inline constexpr std::string_view kAcksTopic = "cadre/acks";                // Ack
 inline constexpr std::string_view kObjectsTopic = "cadre/objects";          // ObjectReport
 inline constexpr std::string_view kReplicasTopic = "cadre/replicas";        // ReplicaStatus
-inline constexpr std::string_view kLogTopic = "cadre/log";                  // LogEntry
-inline constexpr std::string_view kSnapshotsTopic = "cadre/snapshots";      // Snapshot
+inline constexpr std::string_view kRaftTopic = "cadre/raft";                // RaftMessage
 
 namespace profiles {
 
 inline constexpr Duration kDefaultAgentLease = std::chrono::milliseconds{500};
 
-// agents, objects, replicas, snapshots: the latest state per key, also for late joiners.
+// agents, objects, replicas: the latest state per key, also for late joiners.
 // reliable, transient-local, keep-last 1.
 [[nodiscard]] Qos state_topic();
 // goals, assignments, acks: state_topic + EXCLUSIVE ownership (the strongest replica's wins).
 [[nodiscard]] Qos owned_topic();
-// events, commands, log: every (sender, seq) or log index is its own instance, kept (keep-last 1
-// each, so all not yet unregistered) by the writer for late-joining readers.
+// events, commands: every (sender, seq) is its own instance, kept (keep-last 1 each, so all not
+// yet unregistered) by the writer for late-joining readers.
 [[nodiscard]] Qos queue_topic();
+// raft: Raft's messages, one instance per destination; reliable and volatile, keep-last 256 per
+// destination (Raft tolerates what is lost; nothing is kept for late joiners, whom Raft catches up).
+[[nodiscard]] Qos raft_topic();
 
 // agents, replicas: MANUAL_BY_PARTICIPANT liveliness with `lease` (the owner calls
 // Participant::assert_liveliness every lease/5), user_data = id, autodispose off (a dead

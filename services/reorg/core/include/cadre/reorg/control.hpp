@@ -23,12 +23,16 @@
 //  - a goal that no live agent can pursue is reported (behavioural policy `unassignable`,
 //    e.g. escalate to the operator) and retried at every later reorganization.
 //
+// Bounded state: forget_final(ids) removes final goal instances that no later decision needs
+// (GoalTree::forget's rules; a pinned instance stays, since unpinning it changes the policies).
+//
 // Determinism: the same inputs in the same order give the same trees, ids and assignments on
 // every replica. Errors leave the state unchanged. Thread-safety: none; one owner steps it.
 #pragma once
 
 #include <map>
 #include <memory>
+#include <span>
 #include <string>
 #include <variant>
 #include <vector>
@@ -118,6 +122,11 @@ class ControlComponent {
   [[nodiscard]] Result<void> defer(const Input& input);
   [[nodiscard]] StepReport flush();
   [[nodiscard]] bool has_deferred() const { return deferred_ != nullptr; }
+  // Removes each final goal instance in `ids` with its subtree from the goal tree, as far as
+  // GoalTree::forget allows and except pinned instances (and so their ancestors); returns what
+  // left, each id's part in id order. Live or unknown ids leave nothing. Not with inputs
+  // deferred. A final instance has no assignment, so the assignments do not change.
+  [[nodiscard]] std::vector<GoalInstance> forget_final(std::span<const GoalId> ids);
 
   [[nodiscard]] const Organization& organization() const { return *org_; }
   [[nodiscard]] const GoalTree& goals() const { return *tree_; }

@@ -51,13 +51,38 @@
 // count per (precedence, scope instance); so an event that adds a PatrolArea beside N others
 // costs O(log N). in_state() and active_leaves() are O(size of the result). restore() is
 // O(n * (log n + d * P)); the first operation after it looks at every live instance once (a
-// snapshot need not be settled, and the whole-tree passes would settle it).
+// snapshot need not be settled, and the whole-tree passes would settle it). forget(g) costs
+// O(s * (log n + d * P) + the siblings of g) for the s instances of g's subtree.
+//
+// Forgetting final instances (forget(); a bounded live state, see ReplicatedState). A final
+// instance never changes again; what still reads one is (1) its parent's rule while the parent
+// is live, which uses the counts of its children in each state; (2) precedence, which fails a
+// waiting `after` instance once a `before` instance in its scope Failed; (3) the parent links
+// (restore() wants every parent present). Both rules read final instances only as "is there at
+// least one": an AND parent fails on one Failed child and is achieved when no child is
+// Triggered or Active and one is Achieved; an OR parent is achieved on one Achieved child and
+// fails when no child is Triggered, Active or Obviated and one Failed; Removed children count
+// for nothing; precedence fails on one Failed `before`. So a final instance g can leave the tree
+// without changing any later decision (the same states, ids, changes and assignments; errors
+// name it as forgotten instead of by its state) when
+//   (a) no child of g is left (children go first), and
+//   (b) g's parent is final (it never reads its children again), or g is Removed, or another
+//       child of g's parent is in g's state (the "at least one" stays true), and
+//   (c) g is not Failed, or its class is `before` in no precedence whose scope instance above g
+//       is live, or each such scope instance still counts another Failed `before` instance.
+// A live parent therefore keeps one final child per state (at most two in practice: Obviated
+// instances always have a final parent), and a live precedence scope one Failed
+// `before` instance. Ids are never reused (next_id() only grows), so forgotten(id) tells an id
+// whose instance left from one never issued: achieved/failed/occurred on it fail with
+// kConflict, as on a final instance. Tested against an unpruned tree on random organizations
+// (test/unit/replicated_test.cpp).
 // Thread-safety: none; one owner steps it.
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <set>
@@ -131,10 +156,22 @@ class GoalTree {
 
   // Rebuilds a tree from a snapshot (a journal or a peer replica). Checks structural consistency:
   // ids in [1, next_id) and unique, known classes, parents known, every parent's children list
-  // names exactly the instances whose parent it is (once each), and no cycle.
+  // names exactly the instances whose parent it is (once each), and no cycle. Started when it
+  // has instances or next_id > 1 (every instance may have been forgotten).
   [[nodiscard]] static Result<GoalTree> restore(const GoalModel& model,
                                                 std::vector<GoalInstance> instances, GoalId next_id);
   [[nodiscard]] GoalId next_id() const { return GoalId{next_id_}; }
+
+  // Whether the final instance `id` can leave the tree now (rules (a) to (c) above).
+  [[nodiscard]] bool forgettable(GoalId id) const;
+  // Removes the final instance `id` and its subtree (all final), children first, except the
+  // instances that are not forgettable, those for which keep(id) is true, and so their
+  // ancestors. Returns what left, in id order; nothing when `id` is unknown or live.
+  std::vector<GoalInstance> forget(GoalId id, const std::function<bool(GoalId)>& keep = {});
+  // The id was issued and its instance has left the tree.
+  [[nodiscard]] bool forgotten(GoalId id) const {
+    return id.value >= 1 && id.value < next_id_ && !instances_.contains(id);
+  }
 
  private:
   struct Pending;  // the changes being collected by one operation
@@ -151,6 +188,7 @@ class GoalTree {
   [[nodiscard]] std::optional<GoalId> scope_instance(const GoalInstance& g, const GoalClassId& lca) const;
   [[nodiscard]] GoalClassId lowest_common_ancestor(const GoalClassId& a, const GoalClassId& b) const;
   ActiveChanges finish(Pending& p);
+  void forget_subtree(GoalId id, const std::function<bool(GoalId)>& keep, std::vector<GoalInstance>& out);
 
   const GoalModel& model_;
   std::map<GoalId, GoalInstance> instances_;

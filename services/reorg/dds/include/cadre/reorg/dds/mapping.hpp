@@ -20,7 +20,6 @@
 // It does not know the organization: an unknown agent type, event class or goal id, or a
 // duplicated sequence number is the service's to reject (ControlComponent::add_agent /
 // apply and the per-sender watermark return their own errors).
-// LogEntry inputs and Snapshot states are the core codec's JSON (codec.hpp), decoded by it.
 //
 // Generated types stop here: the service converts at once and works on the C++ messages.
 // Thread-safety: pure functions.
@@ -41,7 +40,7 @@
 #include "cadre/goals.h"
 #include "cadre/objects.h"
 #include "cadre/replicas.h"
-#include "cadre/replication.h"
+#include "cadre/raft.h"
 #include "cadre/common/error.hpp"
 #include "cadre/common/strong_id.hpp"
 #include "cadre/dds/sample.hpp"
@@ -49,7 +48,7 @@
 #include "cadre/reorg/goal_tree.hpp"
 #include "cadre/reorg/organization.hpp"
 #include "cadre/reorg/reorganizer.hpp"
-#include "cadre/reorg/replica.hpp"
+#include "cadre/reorg/replicated.hpp"
 #include "cadre/reorg/value.hpp"
 
 namespace cadre::reorg::wire {
@@ -62,9 +61,6 @@ inline constexpr std::size_t kMaxPolygonPoints = 4096;
 inline constexpr std::size_t kMaxStringValue = 4096;
 inline constexpr std::size_t kMaxListLength = 256;
 inline constexpr std::size_t kMaxTextLength = 1024;
-inline constexpr std::size_t kMaxInputJson = 16u << 20;     // one LogEntry.input (an AppEvent may hold 64 polygons)
-inline constexpr std::size_t kMaxSnapshotJson = 256u << 20; // one Snapshot.state
-inline constexpr std::size_t kMaxSources = 65536;           // Snapshot.watermarks
 
 using SenderId = StrongId<struct SenderTag>;    // an Event source or an OperatorCommand console
 using ReplicaId = StrongId<struct ReplicaTag>;  // a replica of the reorganization service
@@ -110,6 +106,7 @@ struct EventMessage {
   SenderId source;
   std::uint64_t seq = 0;  // >= 1
   EventBody body;
+  std::uint64_t incarnation = 0;  // the sender's (services/reorg/README.md, "Exactly once")
 };
 [[nodiscard]] Input to_input(const EventBody& body);
 // What the ReplicaLog takes (replica.hpp): the sender's id, its number, the input.
@@ -180,6 +177,7 @@ struct CommandMessage {
   Input input = Reorganize{};
   std::optional<Identification> identification;  // kIdentify only (required there)
   std::string note;
+  std::uint64_t incarnation = 0;  // the console's
 };
 [[nodiscard]] bool input_fits(CommandKind kind, const Input& input);
 [[nodiscard]] Envelope to_envelope(const CommandMessage& m);
@@ -193,6 +191,8 @@ struct AckMessage {
   ReplicaId replica;
   std::uint64_t rejected_seq = 0;  // the last rejected seq, <= applied; 0: none
   std::string rejected_reason;
+  std::uint64_t incarnation = 0;      // the sender's incarnation the watermark is of
+  std::uint64_t min_incarnation = 0;  // nonzero: refused; start an incarnation above this
   bool operator==(const AckMessage&) const = default;
 };
 [[nodiscard]] OwnedSample<cadre_Ack> to_wire(const AckMessage& m);
@@ -202,36 +202,17 @@ struct AckMessage {
 
 struct ReplicaStatusMessage {
   ReplicaId replica;
-  std::uint64_t epoch = 0;
-  bool primary = false;
-  std::uint64_t last_index = 0;  // ReplicaView::last_index
+  std::uint64_t epoch = 0;       // its Raft term
+  bool primary = false;          // the Raft leader, publishing
+  std::uint64_t last_index = 0;  // applied to its state
   std::uint64_t applied_digest = 0;
   std::uint64_t state_digest = 0;
-  std::int32_t strength = 0;
-  bool needs_snapshot = false;
+  ReplicaId leader{};            // the leader it knows ("" if none)
+  std::uint64_t commit_index = 0;
+  std::vector<std::string> members;  // "name:voter|standby|spare"
   bool operator==(const ReplicaStatusMessage&) const = default;
 };
 [[nodiscard]] OwnedSample<cadre_ReplicaStatus> to_wire(const ReplicaStatusMessage& m);
 [[nodiscard]] Result<ReplicaStatusMessage> from_wire(const cadre_ReplicaStatus& w);
-
-// --- replication (primary -> backups) -----------------------------------------------------------
-
-// The input travels as the core codec's JSON; from_wire decodes it with decode_input (which
-// validates it) after checking the entry's own fields and the payload size (kMaxInputJson).
-[[nodiscard]] OwnedSample<cadre_LogEntry> to_wire(const LogEntry& e);
-[[nodiscard]] Result<LogEntry> from_wire(const cadre_LogEntry& w);
-// A batch: 1 to kMaxLogBatch entries with consecutive indices; from_wire checks that (and
-// first_index) and each entry as above.
-inline constexpr std::size_t kMaxLogBatch = 1024;
-[[nodiscard]] OwnedSample<cadre_LogBatch> to_wire(std::span<const LogEntry> entries);
-[[nodiscard]] Result<std::vector<LogEntry>> from_wire(const cadre_LogBatch& w);
-
-struct SnapshotMessage {
-  ReplicaId from;  // the primary that took it
-  std::uint64_t epoch = 0;
-  ReplicaLog::Snapshot snapshot;
-};
-[[nodiscard]] OwnedSample<cadre_Snapshot> to_wire(const SnapshotMessage& m);
-[[nodiscard]] Result<SnapshotMessage> from_wire(const cadre_Snapshot& w);
 
 }  // namespace cadre::reorg::wire

@@ -1,45 +1,41 @@
-// ReorgNode: one cadre-reorgd replica on DDS. It owns the participant, the topics, the
-// writers and readers (profiles.hpp), the journal and the ReorgService, and runs the loop that
-// turns samples and liveliness into ServiceSteps and publishes their outputs.
+// ReorgNode: one cadre-reorgd replica on DDS. The replicas form a Raft cluster (libraft, over
+// services/reorg/raft); the Raft leader is the one that orders inputs, publishes goals,
+// assignments and acks. It owns the participant, the topics, the readers and writers
+// (profiles.hpp), the Raft store (the SQLite journal) and the Consensus, and runs the loop.
 //
 //   ReorgNode node;
-//   NodeConfig c{.org = *org, .replica_id = "r1", .strength = 10, .journal_path = "/var/lib/cadre/r1.db"};
+//   NodeConfig c{.org = *org, .replica_id = "r1", .replicas = {"r1", "r2", "r3"},
+//                .journal_path = "/var/lib/cadre/r1.db"};
 //   if (auto ok = node.configure(std::move(c)); !ok) { print(ok.error().message); return 2; }
 //   std::atomic<bool> stop{false};                    // a signal handler sets it
 //   auto rc = node.run(stop, [] { sd_notify(0, "WATCHDOG=1"); });
 //   node.shutdown();
 //
-// Lifecycle: configure (journal recovery, then DDS entities) -> run (until `stop`) -> shutdown
-// (deletes the DDS entities; the journal is already durable). configure may be called once.
-// Each loop iteration: wait on the waitset (timeout lease/5), take agent states (a sample that
-// fails validation is logged with its reason and ignored), events, commands, replica statuses,
-// log entries and snapshots, step the service with now_ms from the injected clock, publish
-// goals and assignments (write; a withdrawn assignment is disposed), acks, log entries and
-// snapshots (primary) and the own status, and assert the participant's liveliness every lease/5.
-// Ownership: goals, assignments, acks and snapshots are written through writers with ownership
-// strength = the primary's epoch. A backup keeps silent ones ready at the epoch it would take
-// over with (a writer that has not written an instance does not own it), so readers know them
-// before a take-over; a replica that steps down deletes the ones it wrote with. So the
-// newest primary owns every instance it writes at once (EXCLUSIVE ownership does not back-fill,
-// but a take-over writes everything), and a stale primary cannot hold ownership.
+// Lifecycle: configure (the journal, the state from its snapshot and log, then DDS and Raft)
+// -> run (until `stop`) -> shutdown. configure may be called once.
+// Each loop iteration: wait on the waitset (at most until Raft's next tick), hand the cadre/raft
+// messages addressed to this replica to Raft, run Raft's due completions and ticks, take agent
+// states, and then:
+//   - every replica: archives the final goals its state let go (the journal's goal_archive) and
+//     publishes its status (cadre/replicas: term, leader, applied and commit index, digests);
+//   - the leader, after a barrier in its term (its state then holds everything committed):
+//     publishes every goal and assignment under its term, then per iteration proposes one
+//     command (the agents' joins, losses and capability changes it observes, and the senders'
+//     inputs the Intake has ready; at most `max_in_flight` commands uncommitted), and once a
+//     command is applied sends the acks and publishes what changed. Nothing is acknowledged
+//     before it is committed (applied after a majority stored it).
+// Ownership: goals, assignments and acks are written through writers with ownership strength =
+// the leader's term (saturated at INT32_MAX, so it never goes backwards), created when it
+// becomes leader and deleted when it steps down; samples carry the term (their `epoch`), and
+// readers act on the highest term they have seen.
 // An agent is alive while it has a valid announced state and its writer's liveliness is held.
 // Log lines and notices go to `log` (stderr by default), one line each.
-// Replication: the primary publishes each step's new log entries as one cadre/log LogBatch
-// (unregistering each batch once every live backup has it, or once 4096 newer entries exist) and
-// a backup feeds the entries it takes to the service in index order. A backup that lags beyond
-// the primary's tail, or that stepped down after a partition (ReplicaStatus.needs_snapshot), gets
-// the primary's snapshot on cadre/snapshots (at most one per lease/5) and installs it. Each
-// iteration steps 32-8192 inputs (one batch; the rest wait, in order), adapted so that it takes
-// at most about lease/4.
-// Liveliness: asserted between the phases of an iteration, and by a thread of its own every
-// lease/5 while the loop has progressed within 2 x lease (a hung loop is still found).
 // Thread-safety: one thread calls configure/run/shutdown; `stop` may be set from anywhere.
 #pragma once
 
 #include <atomic>
 #include <cstdint>
 #include <functional>
-#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -47,6 +43,7 @@
 
 #include "cadre/common/error.hpp"
 #include "cadre/reorg/organization.hpp"
+#include "cadre/reorg/replicated.hpp"
 
 namespace cadre::reorg::node {
 
@@ -54,18 +51,23 @@ struct NodeConfig {
   Organization org;
   std::optional<std::vector<Agent>> team{};  // agents known before they announce themselves
   std::string replica_id{};
-  std::int32_t strength = 0;
-  std::int64_t lease_ms = 500;  // own liveliness lease and agents' expected lease
-  std::int64_t grace_ms = 1000;
-  std::int64_t sync_timeout_ms = 2000;  // a backup behind for this long stops holding acks back
-  std::int64_t takeover_ms = 0;         // a backup takes over this long after the primary's lease expired
+  // The Raft cluster's members for a new journal (a journal that has one keeps its own); must
+  // contain replica_id. 3 tolerates one failure; 2 tolerates none (said at start).
+  std::vector<std::string> replicas{};
+  std::int64_t lease_ms = 500;           // own liveliness lease and agents' expected lease
+  unsigned election_timeout_ms = 300;    // Raft: randomized in [T, 2T]
+  unsigned heartbeat_ms = 50;            // Raft: the leader's heartbeat period
   std::string journal_path{};
   std::uint32_t domain_id = 0;
-  // The primary's goals writer keeps this many final goals (achieved, failed, obviated, removed)
-  // registered, for readers that join late; older ones are unregistered (the core keeps them).
+  Retention retention{};
+  // The leader's goals writer keeps this many final goals registered, for readers that join
+  // late; older ones are unregistered (the state keeps them until its retention lets them go).
   std::size_t kept_final_goals = 4096;
-  std::function<std::int64_t()> clock{};               // ms, monotonic; default steady_clock
-  std::function<void(const std::string&)> log{};       // one line; default stderr
+  std::size_t max_inputs_per_command = 4096;
+  std::size_t max_in_flight = 4;  // commands proposed and not yet applied
+  std::function<std::int64_t()> clock{};      // ms, monotonic; default steady_clock
+  std::function<std::int64_t()> utc_clock{};  // ms since the epoch, for commands; default system_clock
+  std::function<void(const std::string&)> log{};  // one line; default stderr
 };
 
 class ReorgNode {
@@ -83,8 +85,9 @@ class ReorgNode {
   [[nodiscard]] Result<void> iterate();
   void shutdown();
 
-  [[nodiscard]] bool primary() const;
-  [[nodiscard]] std::uint64_t epoch() const;
+  [[nodiscard]] bool primary() const;       // the Raft leader, with its state published
+  [[nodiscard]] std::uint64_t epoch() const;  // the current Raft term
+  [[nodiscard]] std::uint64_t applied_index() const;
 
   struct Impl;
 

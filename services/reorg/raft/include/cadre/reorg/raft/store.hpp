@@ -5,7 +5,8 @@
 // the deterministic simulations), with fault injection.
 //
 //   auto s = SqliteRaftStore::open("/var/lib/cadre/r1.db");
-//   s->bootstrap(encode_configuration(conf));        // once, on a new store: entry 1, term 1
+//   s->bootstrap(bytes);   // once, on a new store: entry 1 (term 1) = a RAFT_CHANGE entry whose
+//                          // payload is raft_configuration_encode()'s bytes (libraft decodes it)
 //   s->append(first_index, entries);                 // consecutive, after the last one
 //   LoadedState st = *s->load();                     // what raft_io.load returns
 //
@@ -55,7 +56,8 @@ class RaftStore {
   virtual ~RaftStore() = default;
   [[nodiscard]] virtual Result<LoadedState> load() = 0;
   // A new store only (no term, no entries, no snapshot): entry 1 = a RAFT_CHANGE entry of term 1
-  // carrying `configuration`; kConflict if the store is not new.
+  // carrying `configuration` (libraft's raft_configuration_encode bytes), and term 1;
+  // kConflict if the store is not new.
   [[nodiscard]] virtual Result<void> bootstrap(const std::string& configuration) = 0;
   // Forces the configuration (raft_recover): appends a RAFT_CHANGE entry with it, term = last term.
   [[nodiscard]] virtual Result<void> recover(const std::string& configuration) = 0;

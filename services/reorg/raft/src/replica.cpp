@@ -1,0 +1,178 @@
+#include "cadre/reorg/raft/replica.hpp"
+
+#include <fmt/format.h>
+
+namespace cadre::reorg::raft {
+
+Replica::Replica(ReplicaConfig config, Organization org, ReplicatedState initial, RaftStore& store,
+                 Transport& transport, CadreIo::Clock clock, CadreIo::Clock utc_clock, Consensus::Log log)
+    : config_(std::move(config)),
+      clock_(std::move(clock)),
+      utc_clock_(std::move(utc_clock)),
+      log_(std::move(log)),
+      fsm_(std::make_unique<ServiceFsm>(std::move(org), std::move(initial), log_)),
+      intake_(config_.intake) {
+  consensus_ = std::make_unique<Consensus>(config_.consensus, store, transport, clock_, *fsm_, log_);
+}
+
+Result<void> Replica::start() { return consensus_->start(); }
+
+void Replica::offer(Envelope e, ReplicaOutput& out) {
+  if (led_term_ == 0) return;
+  const std::string source = e.source;
+  const std::uint64_t seq = e.seq;
+  const std::uint64_t incarnation = e.incarnation;
+  auto r = intake_.offer(std::move(e), state(), clock_());
+  if (r.what == Intake::Offer::kDuplicate && r.ack) {
+    Ack a = *r.ack;  // the applied state covers it: committed
+    a.term = led_term_;
+    out.acks.push_back(std::move(a));
+  } else if (r.what == Intake::Offer::kDropped) {
+    out.log.push_back(fmt::format("dropped input {} from '{}': {}", seq, source, r.reason));
+  } else if (config_.unsafe_ack_before_commit && r.what == Intake::Offer::kQueued) {
+    out.acks.push_back(Ack{source, incarnation, seq, led_term_, 0, {}, 0});  // WRONG on purpose (tests)
+  }
+}
+
+void Replica::follow_leadership(ReplicaOutput& out) {
+  const bool leader = consensus_->is_leader();
+  const std::uint64_t term = consensus_->term();
+  if (led_term_ != 0 && (!leader || term != led_term_)) {
+    out.log.push_back(fmt::format("replica {} is no longer leader of term {} (term {} now, leader '{}')",
+                                  config_.consensus.name, led_term_, term, consensus_->leader_name()));
+    out.stepped_down = true;
+    intake_.reset();
+    led_term_ = 0;
+    ready_ = false;
+    publish_all_pending_ = false;
+    in_flight_ = 0;
+    observing_ = false;
+  }
+  if (!leader || led_term_ != 0) return;
+  led_term_ = term;
+  ready_ = false;
+  in_flight_ = 0;
+  observing_ = false;
+  observation_seq_ = 0;
+  intake_.reset();
+  out.became_leader = true;
+  out.log.push_back(fmt::format("replica {} is leader in term {} (log index {}, applied {})", config_.consensus.name,
+                                term, consensus_->last_index(), consensus_->last_applied()));
+  // Everything committed before this term is applied once this barrier is: then publish.
+  auto ok = consensus_->barrier([this, term](Result<std::uint64_t> r) {
+    if (led_term_ != term) return;
+    if (!r) {
+      pending_log_.push_back(fmt::format("barrier of term {}: {}", term, r.error().message));
+      return;
+    }
+    ready_ = true;
+    publish_all_pending_ = true;
+  });
+  if (!ok) out.log.push_back(fmt::format("barrier of term {}: {}", term, ok.error().message));
+}
+
+std::vector<Envelope> Replica::observe(const AgentView& agents) {
+  std::vector<Input> found;
+  static const std::map<AgentId, Agent> kNone;
+  const auto& announced = agents.announced != nullptr ? *agents.announced : kNone;
+  const auto& known = state().control().agents();
+  for (const auto& [id, rec] : known) {
+    if (rec.live && !(announced.contains(id) && agents.alive.contains(id))) found.emplace_back(AgentLost{id});
+  }
+  for (const auto& [id, a] : announced) {
+    if (!agents.alive.contains(id)) continue;
+    auto it = known.find(id);
+    if (it == known.end() || !it->second.live) {
+      found.emplace_back(AgentJoined{a});
+      continue;
+    }
+    std::set<CapabilityId> caps;
+    for (const auto& [c, v] : a.possesses) caps.insert(c);
+    for (const auto& [c, v] : it->second.agent.possesses) caps.insert(c);
+    for (const auto& c : caps) {
+      const double now_v = a.possesses.contains(c) ? a.possesses.at(c) : 0.0;
+      const double before = it->second.agent.possesses.contains(c) ? it->second.agent.possesses.at(c) : 0.0;
+      if (now_v != before) found.emplace_back(PossessesChanged{a.id, c, now_v});
+    }
+  }
+  std::vector<Envelope> out;
+  for (auto& in : found) out.push_back(Envelope{source(), ++observation_seq_, std::move(in), led_term_});
+  return out;
+}
+
+void Replica::propose(const AgentView& agents, ReplicaOutput& out) {
+  if (led_term_ == 0 || !ready_) return;
+  while (in_flight_ < config_.max_in_flight) {
+    std::vector<Envelope> inputs;
+    const bool observation = !observing_ && !(inputs = observe(agents)).empty();
+    const std::size_t observed = inputs.size();
+    const std::size_t room =
+        config_.max_inputs_per_command > observed ? config_.max_inputs_per_command - observed : 0;
+    for (auto& e : intake_.take(room, state())) inputs.push_back(std::move(e));
+    if (inputs.empty()) return;
+    const std::uint64_t term = led_term_;
+    const Command c{term, utc_clock_(), std::move(inputs)};
+    auto ok = consensus_->propose(encode_command(c), [this, term, observation, observed](Result<std::uint64_t> r) {
+      if (led_term_ != term) return;
+      if (in_flight_ > 0) --in_flight_;
+      if (observation) observing_ = false;
+      if (!r) {
+        pending_log_.push_back(fmt::format("a command of term {} was not committed: {}", term, r.error().message));
+        if (observation) observation_seq_ -= observed;  // proposed again from the same numbers
+        intake_.reset();  // its senders resend what is not acknowledged
+      }
+    });
+    if (!ok) {
+      out.log.push_back(fmt::format("cannot propose: {}", ok.error().message));
+      if (observation) observation_seq_ -= observed;
+      intake_.reset();
+      return;
+    }
+    ++in_flight_;
+    if (observation) observing_ = true;
+  }
+}
+
+void Replica::drain(ReplicaOutput& out) {
+  const bool restored = fsm_->take_restored();
+  if (restored) out.log.push_back(fmt::format("installed a snapshot at log index {}", state().applied_index()));
+  for (auto& [index, a] : fsm_->take_applied()) {
+    ++out.applied;
+    out.log.insert(out.log.end(), a.log.begin(), a.log.end());
+    out.notices.insert(out.notices.end(), a.report.notices.begin(), a.report.notices.end());
+    out.archived.insert(out.archived.end(), a.archived.begin(), a.archived.end());
+    if (led_term_ == 0) continue;
+    for (Ack& ack : a.acks) {
+      if (ack.source.rfind("reorgd/", 0) == 0) continue;  // the leaders' own observations
+      ack.term = led_term_;
+      if (!config_.unsafe_ack_before_commit) out.acks.push_back(std::move(ack));
+    }
+    out.goals_changed.insert(out.goals_changed.end(), a.report.goals.changed.begin(), a.report.goals.changed.end());
+    out.assignments_changed = out.assignments_changed || a.report.reorganized || !a.report.withdrawn.empty();
+  }
+  if (led_term_ != 0) intake_.applied(state());
+  if (restored || publish_all_pending_) out.publish_all = led_term_ != 0 && ready_;
+  if (out.publish_all) publish_all_pending_ = false;
+}
+
+ReplicaOutput Replica::step(const AgentView& agents) {
+  ReplicaOutput out;
+  consensus_->step();
+  follow_leadership(out);
+  drain(out);
+  propose(agents, out);
+  consensus_->step();  // what the proposals made due at once (their sends)
+  follow_leadership(out);
+  drain(out);
+  out.log.insert(out.log.end(), pending_log_.begin(), pending_log_.end());
+  pending_log_.clear();
+  out.term = consensus_->term();
+  out.leader = leader();
+  if (consensus_->failed()) {
+    out.fatal = fmt::format("raft stopped replica {} after an I/O failure: {}", config_.consensus.name,
+                            consensus_->error_message());
+  }
+  return out;
+}
+
+}  // namespace cadre::reorg::raft
