@@ -26,3 +26,6 @@ cadre_add_test(NAME reorg_node_component_test
   DEPS cadre::reorg_node cadre::reorg_config cadre::reorg_dds cadre::dds cadre::idl cadre::testing
   LABELS component
   TIMEOUT 60)
+
+# The senders' DDS sides (AgentLink, ConsoleNode) against a stand-in service: sender_links.cmake.
+include(${CMAKE_CURRENT_SOURCE_DIR}/sender_links.cmake OPTIONAL)

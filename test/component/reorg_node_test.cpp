@@ -1,5 +1,6 @@
-// ReorgNode alone, in this process, on real Cyclone DDS (loopback, a domain of its own): a laptop
-// agent announced by the test gets the initial goal; bad samples (an unknown agent type,
+// ReorgNode in this process, on real Cyclone DDS (loopback, a domain of its own), alone (a Raft
+// cluster of one) or with two more replicas in threads: a laptop agent announced by the test gets
+// the initial goal; bad samples (an unknown agent type,
 // possesses outside [0, 1], an unknown event class or goal, an oversized string, a duplicated
 // sequence number) are rejected with a logged reason or an ack that names it, and change nothing
 // else; a replica whose loop hangs loses its liveliness (its liveliness thread stops asserting) and
@@ -32,7 +33,7 @@ class ReorgNodeTest : public ::testing::Test {
     char tmpl[] = "/tmp/cadre-reorg-node-XXXXXX";
     ASSERT_NE(::mkdtemp(tmpl), nullptr);
     dir_ = tmpl;
-    auto c = replica_config("r1", 10, 100, "");
+    auto c = replica_config("r1", cluster_, "");
     ASSERT_TRUE(c) << c.error().message;
     ASSERT_TRUE(node_.configure(std::move(*c)));
     // hang_ holds the node's loop after an iteration, as a deadlocked or stuck loop would.
@@ -78,15 +79,14 @@ class ReorgNodeTest : public ::testing::Test {
 
   // A replica of the IED organization in this test's domain and folder; its log lines go to
   // log_, after `prefix`.
-  Result<reorg::node::NodeConfig> replica_config(const std::string& id, std::int32_t strength, std::int64_t grace_ms,
+  Result<reorg::node::NodeConfig> replica_config(const std::string& id, const std::vector<std::string>& replicas,
                                                  const std::string& prefix) {
     auto org = reorg::config::load_organization(std::string{CADRE_SOURCE_DIR} + "/config/organizations/ied.yaml");
     if (!org) return std::unexpected(org.error());
     reorg::node::NodeConfig c{.org = *org};
     c.replica_id = id;
-    c.strength = strength;
+    c.replicas = replicas;
     c.lease_ms = 500;
-    c.grace_ms = grace_ms;
     c.journal_path = dir_ + "/" + id + ".db";
     c.domain_id = domain_;
     c.kept_final_goals = kept_final_goals_;
@@ -112,8 +112,8 @@ class ReorgNodeTest : public ::testing::Test {
     }
     ~Running() { (void)stop(); }
   };
-  std::unique_ptr<Running> start_replica(const std::string& id, std::int32_t strength) {
-    auto c = replica_config(id, strength, 1000, id + ": ");
+  std::unique_ptr<Running> start_replica(const std::string& id) {
+    auto c = replica_config(id, cluster_, id + ": ");
     if (!c) {
       ADD_FAILURE() << c.error().message;
       return nullptr;
@@ -175,6 +175,7 @@ class ReorgNodeTest : public ::testing::Test {
   }
 
   std::size_t kept_final_goals_ = 4096;  // set before SetUp (ReorgNodeFinalGoalsTest)
+  std::vector<std::string> cluster_{"r1"};  // the Raft members; set before SetUp (ReorgNodeClusterTest)
   std::uint32_t domain_ = 0;
   std::string dir_;
   reorg::node::ReorgNode node_;
@@ -213,8 +214,9 @@ TEST_F(ReorgNodeTest, AnAnnouncedLaptopGetsTheInitialGoalFromTheNewPrimary) {
   ASSERT_TRUE(pump([&] { return goal_of("InteractWithUser") != 0; })) << log_text();
   const auto& a = assigned_.at(goal_of("InteractWithUser"));
   EXPECT_EQ(a.assignment.agent.value(), "laptop");
-  EXPECT_EQ(a.epoch, reorg::next_epoch(0, 10));
   EXPECT_TRUE(node_.primary());
+  EXPECT_GE(a.epoch, 1u);  // the Raft term (a cluster of one leads in the bootstrap's term)
+  EXPECT_EQ(a.epoch, node_.epoch());
 }
 
 TEST_F(ReorgNodeTest, AReplicaWhoseLoopHangsLosesItsLivelinessAndRegainsItWhenItGoesOn) {
@@ -294,41 +296,86 @@ TEST_F(ReorgNodeTest, BadSamplesAreRejectedWithAReasonAndChangeNothingElse) {
   for (const auto& [g, m] : assigned_) EXPECT_EQ(m.assignment.agent.value(), "laptop") << "goal " << g;
 }
 
-// A backup that follows a live primary reads no events (it would drop them: the senders resend
-// to a new primary), so a sender's events reach one replica, not all. When the primary is lost,
-// the backup opens its readers, takes over and acknowledges what it is sent.
-TEST_F(ReorgNodeTest, OnlyThePrimaryReadsEventsAndABackupThatTakesOverStartsTo) {
+// Three replicas: r1 (the fixture's node) and r2, r3 in threads of their own.
+class ReorgNodeClusterTest : public ReorgNodeTest {
+ protected:
+  void SetUp() override {
+    cluster_ = {"r1", "r2", "r3"};
+    ReorgNodeTest::SetUp();
+    r2_ = start_replica("r2");
+    r3_ = start_replica("r3");
+    ASSERT_TRUE(r2_ && r3_);
+  }
+  void TearDown() override {
+    if (r2_) {
+      EXPECT_TRUE(r2_->stop());
+    }
+    if (r3_) {
+      EXPECT_TRUE(r3_->stop());
+    }
+    ReorgNodeTest::TearDown();
+  }
+  // The replica that leads and publishes, if any: "r1", "r2" or "r3".
+  std::string leader() const {
+    if (!r1_stopped_ && node_.primary()) return "r1";
+    if (r2_ && r2_->node.primary()) return "r2";
+    if (r3_ && r3_->node.primary()) return "r3";
+    return "";
+  }
+  std::uint64_t term_of(const std::string& id) const {
+    if (id == "r1") return node_.epoch();
+    return id == "r2" ? r2_->node.epoch() : r3_->node.epoch();
+  }
+  void kill(const std::string& id) {
+    if (id == "r1") {
+      stop_.store(true);
+      runner_.join();
+      node_.shutdown();
+      r1_stopped_ = true;
+    } else {
+      EXPECT_TRUE((id == "r2" ? r2_ : r3_)->stop());
+      (id == "r2" ? r2_ : r3_).reset();
+    }
+  }
+  std::unique_ptr<Running> r2_, r3_;
+  bool r1_stopped_ = false;
+};
+
+// A follower reads no events (it would drop them: the senders resend to the leader), so a
+// sender's events reach one replica, not all. When the leader is lost, the new one opens its
+// readers and acknowledges, under its own (higher) term, what it is sent.
+TEST_F(ReorgNodeClusterTest, OnlyTheLeaderReadsEventsAndTheNextLeaderAcksUnderItsTerm) {
   auto matched = [&] {
     auto n = events_->matched_readers();
     return n ? *n : 0u;
   };
-  ASSERT_TRUE(pump([&] { return node_.primary() && matched() == 1; })) << log_text();
-
-  auto r2 = start_replica("r2", 5);
-  ASSERT_TRUE(r2);
-  const reorg::node::ReorgNode& backup = r2->node;
-
-  // r2 follows r1 (same epoch) and has closed the readers it opened while it saw no primary.
-  EXPECT_TRUE(pump([&] { return backup.epoch() == node_.epoch() && !backup.primary() && matched() == 1; }))
+  ASSERT_TRUE(pump([&] { return !leader().empty() && matched() == 1; }))
       << "matched readers " << matched() << "\n" << log_text();
-
-  // r1 dies: r2 takes over and reads (and acknowledges) events.
-  stop_.store(true);
-  runner_.join();
-  node_.shutdown();
-  EXPECT_TRUE(pump([&] { return backup.primary() && matched() == 1; })) << log_text();
+  const std::string first = leader();
+  const std::uint64_t first_term = term_of(first);
+  announce(laptop());
+  ASSERT_TRUE(pump([&] { return goal_of("InteractWithUser") != 0; })) << log_text();
   send(1, reorg::AppEvent{reorg::EventClassId{"teleport"}, {}, reorg::GoalId{1}});
-  EXPECT_TRUE(pump([&] { return !acks_seen_.empty() && acks_seen_.back().applied >= 1; })) << log_text();
-  if (!acks_seen_.empty()) {
-    EXPECT_EQ(acks_seen_.back().epoch, backup.epoch());
-    EXPECT_EQ(acks_seen_.back().replica.value(), "r2");
-  }
-  EXPECT_TRUE(r2->stop());
+  ASSERT_TRUE(pump([&] { return !acks_seen_.empty() && acks_seen_.back().applied >= 1; })) << log_text();
+  EXPECT_EQ(acks_seen_.back().replica.value(), first);
+  EXPECT_EQ(acks_seen_.back().epoch, first_term);
+
+  kill(first);
+  ASSERT_TRUE(pump([&] { return !leader().empty() && leader() != first && matched() == 1; })) << log_text();
+  const std::string second = leader();
+  EXPECT_GT(term_of(second), first_term);
+  send(2, reorg::AppEvent{reorg::EventClassId{"teleport"}, {}, reorg::GoalId{1}});
+  EXPECT_TRUE(pump([&] { return acks_seen_.back().applied >= 2; })) << log_text();
+  EXPECT_EQ(acks_seen_.back().epoch, term_of(second));
+  EXPECT_EQ(acks_seen_.back().replica.value(), second);
+  EXPECT_EQ(acks_seen_.back().rejected_seq, 2u);  // teleport is no event class: rejected, once
+  // The laptop's goal was taken over under the new term.
+  EXPECT_TRUE(pump([&] { return assigned_.at(goal_of("InteractWithUser")).epoch == term_of(second); })) << log_text();
 }
 
-// Replicas in step report the same digests of their state (computed once the log index has stood
-// still for 250 ms), and the backup never finds that it differs from the primary.
-TEST_F(ReorgNodeTest, ReplicasInStepReportEqualDigestsOfTheirState) {
+// Replicas at the same applied index report the same digests of their state (computed once the
+// index has stood still for 250 ms), and no follower finds that it differs from the leader.
+TEST_F(ReorgNodeClusterTest, ReplicasAtOneIndexReportEqualDigestsOfTheirState) {
   auto rt = dds::Topic<cadre_ReplicaStatus>::create(*pp_, dds::kReplicasTopic, cadre_ReplicaStatus_desc,
                                                     dds::profiles::state_topic());
   ASSERT_TRUE(rt) << rt.error().message;
@@ -341,31 +388,29 @@ TEST_F(ReorgNodeTest, ReplicasInStepReportEqualDigestsOfTheirState) {
       if (auto m = wire::from_wire(s.data())) status[m->replica.value()] = *m;
     });
   };
-  ASSERT_TRUE(pump([&] { return node_.primary(); })) << log_text();
-  auto r2 = start_replica("r2", 5);
-  ASSERT_TRUE(r2);
-
   announce(laptop());
   ASSERT_TRUE(pump([&] { return goal_of("InteractWithUser") != 0; })) << log_text();
   const reorg::Params square{{"area", reorg::Polygon{{{0, 0}, {100, 0}, {100, 100}, {0, 100}}}}};
   send(1, reorg::AppEvent{reorg::EventClassId{"monitor"}, square, reorg::GoalId{goal_of("InteractWithUser")}});
   ASSERT_TRUE(pump([&] { return goal_of("DivideArea") != 0; })) << log_text();
-  const bool both = pump([&] {
+  const bool all = pump([&] {
     take();
-    if (!status.contains("r1") || !status.contains("r2")) return false;
+    if (status.size() < 3) return false;
     const auto& a = status.at("r1");
-    const auto& b = status.at("r2");
-    return a.primary && !b.primary && a.last_index > 0 && a.last_index == b.last_index && a.state_digest != 0 &&
-           b.state_digest != 0;
+    for (const auto& [id, m] : status) {
+      if (m.last_index == 0 || m.last_index != a.last_index || m.state_digest == 0) return false;
+    }
+    return std::count_if(status.begin(), status.end(), [](const auto& kv) { return kv.second.primary; }) == 1;
   });
-  EXPECT_TRUE(both) << log_text();
-  if (both) {
-    EXPECT_EQ(status.at("r1").state_digest, status.at("r2").state_digest);
-    EXPECT_EQ(status.at("r1").applied_digest, status.at("r2").applied_digest);
-    EXPECT_NE(status.at("r1").applied_digest, 0u);
+  ASSERT_TRUE(all) << log_text();
+  for (const auto& [id, m] : status) {
+    EXPECT_EQ(m.state_digest, status.at("r1").state_digest) << id;
+    EXPECT_EQ(m.applied_digest, status.at("r1").applied_digest) << id;
+    EXPECT_NE(m.applied_digest, 0u) << id;
+    EXPECT_EQ(m.members.size(), 3u) << id;
+    EXPECT_FALSE(m.leader.value().empty()) << id;
   }
-  EXPECT_FALSE(logged("differs from primary")) << log_text();
-  EXPECT_TRUE(r2->stop());
+  EXPECT_FALSE(logged("differs from leader")) << log_text();
 }
 
 // The primary keeps only the newest kept_final_goals final goals registered: a goals reader that

@@ -147,7 +147,7 @@ TEST_F(Topics, OperatorCommandRoundTrips) {
 }
 
 TEST_F(Topics, AckRoundTrips) {
-  const AckMessage m{SenderId{"patroller-1"}, 4, 2, ReplicaId{"reorg-a"}, 3, "unknown event class 'x'"};
+  const AckMessage m{SenderId{"patroller-1"}, 4, 2, ReplicaId{"reorg-a"}, 3, "unknown event class 'x'", 1734400000000, 0};
   auto got = round_trip<cadre_Ack>(kAcksTopic, cadre_Ack_desc, profiles::owned_topic(),
                                    profiles::replica_writer("reorg-a", 10), m);
   ASSERT_TRUE(got);
@@ -164,28 +164,12 @@ TEST_F(Topics, ObjectReportRoundTrips) {
 }
 
 TEST_F(Topics, ReplicaStatusRoundTrips) {
-  const ReplicaStatusMessage m{ReplicaId{"reorg-a"}, 3, true, 40, 0x1234, 0x5678, 10};
+  const ReplicaStatusMessage m{ReplicaId{"reorg-a"}, 3, true, 40, 0x1234, 0x5678, ReplicaId{"reorg-a"}, 41,
+                               {"reorg-a:voter", "reorg-b:voter"}};
   auto got = round_trip<cadre_ReplicaStatus>(kReplicasTopic, cadre_ReplicaStatus_desc, profiles::state_topic(),
                                              profiles::liveliness_writer("reorg-a"), m);
   ASSERT_TRUE(got);
   EXPECT_EQ(*got, m);
-}
-
-TEST_F(Topics, ALogBatchRoundTripsWithItsEntriesInOrder) {
-  const std::vector<LogEntry> m{
-      {5, 2, Envelope{"bridge/patroller-1", 4, AppEvent{EventClassId{"identify"}, kParams, GoalId{7}}}, false},
-      {6, 2, Envelope{"bridge/patroller-2", 9, GoalAchieved{GoalId{8}}}, true}};
-  auto got = round_trip<cadre_LogBatch>(kLogTopic, cadre_LogBatch_desc, profiles::queue_topic(),
-                                        profiles::replica_writer("reorg-a", 10), m);
-  ASSERT_TRUE(got);
-  ASSERT_EQ(got->size(), 2u);
-  EXPECT_EQ((*got)[0].index, 5u);
-  EXPECT_EQ((*got)[0].envelope.source, m[0].envelope.source);
-  EXPECT_EQ(std::get<AppEvent>((*got)[0].envelope.input).params, kParams);
-  EXPECT_FALSE((*got)[0].closes_batch);
-  EXPECT_EQ((*got)[1].index, 6u);
-  EXPECT_EQ(std::get<GoalAchieved>((*got)[1].envelope.input).goal, GoalId{8});
-  EXPECT_TRUE((*got)[1].closes_batch);
 }
 
 }  // namespace

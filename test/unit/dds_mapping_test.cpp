@@ -159,14 +159,15 @@ TEST(WireMapping, ObjectReportRoundTrips) {
 }
 
 TEST(WireMapping, AckRoundTrips) {
-  const AckMessage m{SenderId{"r1"}, 12, 4, ReplicaId{"reorg-a"}, 11, "unknown event class 'jump'"};
+  const AckMessage m{SenderId{"r1"}, 12, 4, ReplicaId{"reorg-a"}, 11, "unknown event class 'jump'", 1734400000000, 0};
   auto back = from_wire(*to_wire(m));
   ASSERT_TRUE(back) << back.error().message;
   EXPECT_EQ(*back, m);
 }
 
 TEST(WireMapping, ReplicaStatusRoundTrips) {
-  const ReplicaStatusMessage m{ReplicaId{"reorg-b"}, 5, true, 1234, 0xdeadbeefcafef00dULL, 42, 20};
+  const ReplicaStatusMessage m{ReplicaId{"reorg-b"}, 5, true, 1234, 0xdeadbeefcafef00dULL, 42, ReplicaId{"reorg-a"},
+                               1240, {"reorg-a:voter", "reorg-b:voter", "reorg-c:spare"}};
   auto back = from_wire(*to_wire(m));
   ASSERT_TRUE(back) << back.error().message;
   EXPECT_EQ(*back, m);
@@ -234,41 +235,28 @@ TEST(WireMapping, LimitsThemselvesAreAccepted) {
   ASSERT_TRUE(event) << event.error().message;
 }
 
-TEST(WireMapping, LogEntriesOfSeveralInputsRoundTrip) {
-  const std::vector<Input> inputs = {
-      AppEvent{EventClassId{"monitor"}, every_kind_of_param(), GoalId{1}},
-      AgentJoined{an_agent().agent},
-      AgentLost{AgentId{"r1"}},
-      PossessesChanged{AgentId{"r1"}, CapabilityId{"Movement"}, 0.25},
-      Reorganize{ReorgMode::kPartial},
-  };
-  std::uint64_t index = 0;
-  for (const Input& in : inputs) {
-    const LogEntry e{++index, 3, Envelope{"bridge/r1", index + 10, in}, index % 2 == 0};
-    auto back = from_wire(*to_wire(e));
-    ASSERT_TRUE(back) << back.error().message;
-    EXPECT_EQ(back->index, e.index);
-    EXPECT_EQ(back->epoch, 3u);
-    EXPECT_EQ(back->envelope.source, "bridge/r1");
-    EXPECT_EQ(back->envelope.seq, e.envelope.seq);
-    EXPECT_EQ(encode(back->envelope.input), encode(in));
-    EXPECT_EQ(back->closes_batch, e.closes_batch);
-  }
-}
-
 TEST(WireMapping, EventsAndCommandsBecomeEnvelopes) {
-  const Envelope e = to_envelope(EventMessage{SenderId{"r1"}, 4, GoalAchieved{GoalId{2}}});
+  const Envelope e = to_envelope(EventMessage{SenderId{"r1"}, 4, GoalAchieved{GoalId{2}}, 1734400000123});
   EXPECT_EQ(e.source, "r1");
   EXPECT_EQ(e.seq, 4u);
+  EXPECT_EQ(e.incarnation, 1734400000123u);
+  auto wire_back = from_wire(*to_wire(EventMessage{SenderId{"r1"}, 4, GoalAchieved{GoalId{2}}, 77}));
+  ASSERT_TRUE(wire_back) << wire_back.error().message;
+  EXPECT_EQ(wire_back->incarnation, 77u);
   EXPECT_TRUE(std::holds_alternative<GoalAchieved>(e.input));
   CommandMessage c;
   c.console = SenderId{"console-1"};
   c.seq = 9;
   c.kind = CommandKind::kDecommission;
   c.input = Decommission{AgentId{"r2"}};
+  c.incarnation = 5;
   const Envelope ce = to_envelope(c);
   EXPECT_EQ(ce.source, "console-1");
   EXPECT_EQ(ce.seq, 9u);
+  EXPECT_EQ(ce.incarnation, 5u);
+  auto cback = from_wire(*to_wire(c));
+  ASSERT_TRUE(cback) << cback.error().message;
+  EXPECT_EQ(cback->incarnation, 5u);
   EXPECT_TRUE(std::holds_alternative<Decommission>(ce.input));
 }
 
@@ -501,7 +489,7 @@ TEST(WireMappingRejects, AnAckRejectingBeyondItsWatermark) {
 }
 
 TEST(WireMappingRejects, AReplicaPrimaryFlagThatIsNotABoolean) {
-  auto s = to_wire(ReplicaStatusMessage{ReplicaId{"a"}, 1, true, 0, 0, 0, 10, false});
+  auto s = to_wire(ReplicaStatusMessage{ReplicaId{"a"}, 1, true, 0, 0, 0, ReplicaId{"a"}, 0, {}});
   set_raw(s->primary, 7);
   expect_rejected(from_wire(*s), ErrorCode::kInvalidInput, "primary is not a boolean (7)");
 }
@@ -513,57 +501,6 @@ TEST(WireMappingRejects, AnOversizedKeyWithoutEchoingIt) {
   expect_rejected(r, ErrorCode::kTooLarge, "source_id is 100000 bytes long");
   EXPECT_LT(r.error().message.size(), 200u);  // the log line stays short
 }
-
-TEST(WireMappingRejects, ALogEntryWhoseInputIsNotJson) {
-  auto s = to_wire(LogEntry{1, 1, Envelope{"r1", 1, AgentLost{AgentId{"r1"}}}});
-  set_string(s->input, "{not json");
-  expect_rejected(from_wire(*s), ErrorCode::kInvalidInput, "log entry 1: input is not valid JSON");
-}
-
-TEST(WireMappingRejects, ALogEntryWhoseInputTheCodecRefuses) {
-  auto s = to_wire(LogEntry{2, 1, Envelope{"r1", 1, AgentLost{AgentId{"r1"}}}});
-  set_string(s->input, R"({"kind": "teleport"})");
-  auto r = from_wire(*s);
-  ASSERT_FALSE(r);
-  EXPECT_THAT(r.error().message, HasSubstr("log entry 2: input"));
-}
-
-TEST(WireMappingRejects, AnOversizedLogEntryInputBeforeParsingIt) {
-  auto s = to_wire(LogEntry{3, 1, Envelope{"r1", 1, AgentLost{AgentId{"r1"}}}});
-  set_string(s->input, std::string(kMaxInputJson + 1, ' '));
-  expect_rejected(from_wire(*s), ErrorCode::kTooLarge, "input is 16777217 bytes long");
-}
-
-TEST(WireMappingRejects, ALogBatchWithAGapOrAWrongFirstIndexOrNoEntries) {
-  const std::vector<LogEntry> entries{{7, 1, Envelope{"r1", 1, AgentLost{AgentId{"r1"}}}},
-                                      {8, 1, Envelope{"r1", 2, AgentLost{AgentId{"r2"}}}}};
-  auto ok = from_wire(*to_wire(std::span<const LogEntry>{entries}));
-  ASSERT_TRUE(ok) << ok.error().message;
-  EXPECT_EQ(ok->size(), 2u);
-  auto gap = to_wire(std::span<const LogEntry>{entries});
-  gap->entries._buffer[1].index = 9;
-  auto r = from_wire(*gap);
-  ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("entry 1 has index 9, expected 8"), std::string::npos) << r.error().message;
-  auto first = to_wire(std::span<const LogEntry>{entries});
-  first->first_index = 6;
-  EXPECT_FALSE(from_wire(*first));
-  auto empty = to_wire(std::span<const LogEntry>{entries});
-  empty->entries._length = 0;  // the buffer stays owned by the sample and is freed with it
-  auto e = from_wire(*empty);
-  ASSERT_FALSE(e);
-  EXPECT_NE(e.error().message.find("no entries"), std::string::npos);
-  empty->entries._length = 2;
-}
-
-TEST(WireMappingRejects, ALogEntryWithIndexZero) {
-  auto s = to_wire(LogEntry{0, 1, Envelope{"r1", 1, AgentLost{AgentId{"r1"}}}});
-  expect_rejected(from_wire(*s), ErrorCode::kInvalidInput, "index is 0");
-}
-
-// --- what only the organization can reject ---------------------------------------------------------
-// The mapping does not know the organization. These bad samples pass it and are rejected, with
-// a reason, by the Control Component the service feeds them to.
 
 Organization tiny_org() {
   Organization org;
@@ -579,35 +516,6 @@ Organization tiny_org() {
   org.roles = {{RoleId{"Operator"}, {CapabilityId{"ui"}}, {}, {{GoalClassId{"Interact"}, 1.0}}, RcfKind::kMean, "", {}}};
   org.agent_types = {{AgentTypeId{"Laptop"}, {{CapabilityId{"ui"}, 1.0}}, "", {}}};
   return org;
-}
-
-// A small state built by hand (no reorganization needed to make one).
-ControlState a_state() {
-  ControlState s;
-  s.goals = {GoalInstance{GoalId{1}, GoalClassId{"Root"}, {}, std::nullopt, {GoalId{2}}, GoalState::kActive},
-             GoalInstance{GoalId{2}, GoalClassId{"Interact"}, every_kind_of_param(), GoalId{1}, {}, GoalState::kActive}};
-  s.next_goal_id = GoalId{3};
-  s.agents = {AgentRecord{an_agent().agent, true, false}};
-  s.assignments = {Assignment{AgentId{"patroller-1"}, RoleId{"Operator"}, GoalId{2}, kScoreOne}};
-  s.potential_when_assigned = {{GoalId{2}, kScoreOne}};
-  return s;
-}
-
-TEST(WireMapping, SnapshotRoundTrips) {
-  SnapshotMessage m{ReplicaId{"reorg-a"}, 4, ReplicaLog::Snapshot{a_state(), 17, {{"bridge/r1", 5}, {"console", 2}}}};
-  auto back = from_wire(*to_wire(m));
-  ASSERT_TRUE(back) << back.error().message;
-  EXPECT_EQ(back->from, m.from);
-  EXPECT_EQ(back->epoch, 4u);
-  EXPECT_EQ(back->snapshot.last_index, 17u);
-  EXPECT_EQ(back->snapshot.watermarks, m.snapshot.watermarks);
-  EXPECT_EQ(encode(back->snapshot.state), encode(m.snapshot.state));
-}
-
-TEST(WireMappingRejects, ASnapshotWithADuplicatedSource) {
-  auto s = to_wire(SnapshotMessage{ReplicaId{"a"}, 1, ReplicaLog::Snapshot{a_state(), 1, {{"x", 1}, {"y", 2}}}});
-  set_string(s->watermarks._buffer[1].source, "x");
-  expect_rejected(from_wire(*s), ErrorCode::kInvalidInput, "source 'x' appears twice in watermarks");
 }
 
 TEST(WireMappingThenOrganization, RejectsAnUnknownAgentType) {
