@@ -62,6 +62,13 @@ function(cadre_add_test)
   cadre_apply_flags(${A_NAME})
   gtest_discover_tests(${A_NAME} PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT}
                        DISCOVERY_TIMEOUT 60)
+  # One target per label (cadre_unit_tests, ...), so that a pass over one tier builds only it.
+  foreach(label ${A_LABELS})
+    if(NOT TARGET cadre_${label}_tests)
+      add_custom_target(cadre_${label}_tests)
+    endif()
+    add_dependencies(cadre_${label}_tests ${A_NAME})
+  endforeach()
 endfunction()
 
 # --- third-party packages (all Debian 12) ----------------------------------------------------

@@ -42,5 +42,6 @@ fi
 
 if ((do_build)); then
   cmake -S "$here" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo ${CADRE_CMAKE_ARGS:-}
-  cmake --build "$build_dir" --parallel "$(nproc)"
+  # CADRE_BUILD_TARGET: build only that target (e.g. cadre_unit_tests for the sanitizer pass).
+  cmake --build "$build_dir" --parallel "$(nproc)" ${CADRE_BUILD_TARGET:+--target "$CADRE_BUILD_TARGET"}
 fi

@@ -26,7 +26,7 @@ fi
 
 if ((sanitize)); then
   CADRE_CMAKE_ARGS="-DCADRE_WERROR=ON -DCADRE_SANITIZER=address,undefined -DCADRE_BUILD_BENCHMARKS=OFF" \
-    "$here/deploy/bootstrap.sh" "$here/build-asan"
+    CADRE_BUILD_TARGET=cadre_unit_tests "$here/deploy/bootstrap.sh" "$here/build-asan"
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     ctest --test-dir "$here/build-asan" --output-on-failure --timeout 900 -j "$(nproc)" -L unit
 fi
