@@ -373,6 +373,90 @@ TEST_F(ReorgNodeClusterTest, OnlyTheLeaderReadsEventsAndTheNextLeaderAcksUnderIt
   EXPECT_TRUE(pump([&] { return assigned_.at(goal_of("InteractWithUser")).epoch == term_of(second); })) << log_text();
 }
 
+// An operator's Raft membership changes, as cadre-console sends them: r4 starts with --join
+// (no configuration of its own), is added as a spare, promoted to voter, and r3 is removed;
+// each command is acknowledged once its change is made and its note committed, and the replicas'
+// status names the members. A change of an unknown replica is rejected with libraft's reason.
+TEST_F(ReorgNodeClusterTest, AnOperatorAddsPromotesAndRemovesReplicas) {
+  auto ct = dds::Topic<cadre_OperatorCommand>::create(*pp_, dds::kCommandsTopic, cadre_OperatorCommand_desc,
+                                                      dds::profiles::queue_topic());
+  ASSERT_TRUE(ct) << ct.error().message;
+  auto cw = dds::Writer<cadre_OperatorCommand>::create(*pp_, *ct, dds::profiles::sender_writer("console/op"));
+  ASSERT_TRUE(cw) << cw.error().message;
+  auto rt = dds::Topic<cadre_ReplicaStatus>::create(*pp_, dds::kReplicasTopic, cadre_ReplicaStatus_desc,
+                                                    dds::profiles::state_topic());
+  ASSERT_TRUE(rt) << rt.error().message;
+  auto rr = dds::Reader<cadre_ReplicaStatus>::create(*pp_, *rt);
+  ASSERT_TRUE(rr) << rr.error().message;
+  std::map<std::string, wire::ReplicaStatusMessage> status;
+  std::vector<wire::AckMessage> console_acks;
+  auto acks_r = dds::Reader<cadre_Ack>::create(*pp_, *acks_topic_);
+  ASSERT_TRUE(acks_r);
+  auto watch = [&](const std::function<bool()>& pred) {
+    return pump([&] {
+      (void)rr->for_each_taken([&](auto smp) {
+        if (!smp.valid()) return;
+        if (auto m = wire::from_wire(smp.data())) status[m->replica.value()] = *m;
+      });
+      (void)acks_r->for_each_taken([&](auto smp) {
+        if (!smp.valid()) return;
+        if (auto m = wire::from_wire(smp.data()); m && m->source.value() == "console/op") console_acks.push_back(*m);
+      });
+      return pred();
+    });
+  };
+  ASSERT_TRUE(watch([&] { return !leader().empty(); })) << log_text();
+
+  auto c4 = replica_config("r4", {"r4"}, "r4: ");
+  ASSERT_TRUE(c4) << c4.error().message;
+  c4->join = true;
+  Running r4;
+  ASSERT_TRUE(r4.node.configure(std::move(*c4)));
+  r4.runner = std::thread{[p = &r4] { p->ok = p->node.run(p->stop_flag).has_value(); }};
+
+  const std::uint64_t incarnation = 1734400000000;
+  auto command = [&](std::uint64_t seq, wire::CommandKind kind, const std::string& replica) {
+    wire::CommandMessage m;
+    m.console = wire::SenderId{"console/op"};
+    m.seq = seq;
+    m.incarnation = incarnation;
+    m.kind = kind;
+    m.input = reorg::Reorganize{};
+    m.replica = replica;
+    ASSERT_TRUE(cw->write(*wire::to_wire(m)));
+  };
+  auto acked = [&](std::uint64_t seq) {
+    return std::any_of(console_acks.begin(), console_acks.end(), [&](const auto& a) { return a.applied >= seq; });
+  };
+  auto members_of = [&](const std::string& id) {
+    return status.contains(id) ? status.at(id).members : std::vector<std::string>{};
+  };
+  auto has = [](const std::vector<std::string>& ms, const std::string& m) {
+    return std::find(ms.begin(), ms.end(), m) != ms.end();
+  };
+
+  command(1, wire::CommandKind::kAddReplica, "r4");
+  ASSERT_TRUE(watch([&] { return acked(1) && has(members_of("r1"), "r4:spare"); })) << log_text();
+  command(2, wire::CommandKind::kPromoteReplica, "r4");
+  ASSERT_TRUE(watch([&] { return acked(2) && has(members_of("r4"), "r4:voter"); })) << log_text();
+  // r4 now has the log: its applied index reaches the leader's.
+  EXPECT_TRUE(watch([&] {
+    return status.contains("r4") && status.contains("r1") && status.at("r4").last_index > 0 &&
+           status.at("r4").last_index == status.at("r1").last_index;
+  })) << log_text();
+  const std::string removed = leader() == "r3" ? "r2" : "r3";
+  command(3, wire::CommandKind::kRemoveReplica, removed);
+  ASSERT_TRUE(watch([&] { return acked(3) && !has(members_of("r1"), removed + ":voter") &&
+                                 has(members_of("r1"), "r4:voter"); })) << log_text();
+  EXPECT_EQ(members_of("r1").size(), 3u);
+  // An unknown replica: the change is refused, and the ack says why.
+  command(4, wire::CommandKind::kPromoteReplica, "r9");
+  ASSERT_TRUE(watch([&] { return acked(4); })) << log_text();
+  EXPECT_EQ(console_acks.back().rejected_seq, 4u);
+  EXPECT_NE(console_acks.back().rejected_reason.find("r9"), std::string::npos) << console_acks.back().rejected_reason;
+  EXPECT_TRUE(r4.stop());
+}
+
 // Replicas at the same applied index report the same digests of their state (computed once the
 // index has stood still for 250 ms), and no follower finds that it differs from the leader.
 TEST_F(ReorgNodeClusterTest, ReplicasAtOneIndexReportEqualDigestsOfTheirState) {

@@ -16,6 +16,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "cadre/reorg/codec.hpp"
 #include "cadre/reorg/config/loader.hpp"
@@ -120,6 +121,47 @@ TEST(ReplicatedIntake, ADuplicateIsNotAppliedAgainAndIsAcknowledgedWithTheSameWa
   EXPECT_EQ(goal_count(s), before);
   EXPECT_FALSE(again.report.reorganized);  // nothing was applied, so nothing to reason about
   EXPECT_EQ(digests(s).state, d.state);
+}
+
+// A membership change's note (the leader made it outside the state) advances the sender's
+// watermark, is logged, and changes nothing in the organization; a failed change's rejects it.
+TEST(ReplicatedIntake, ANoteAdvancesTheWatermarkAndChangesNothingElse) {
+  ReplicatedState s = started();
+  const StateDigests before = digests(s);
+  Envelope added = from("console/op", 3, 1, monitor(10));  // its input is ignored
+  added.note = "replica r4: add done, members now r1:voter,r2:voter,r3:voter,r4:spare";
+  Envelope failed = from("console/op", 3, 2, Reorganize{});
+  failed.note = "replica r9: promote failed: no such server";
+  failed.note_rejects = true;
+  // Both survive the log's encoding.
+  auto back = decode_command(encode_command(Command{1, 1000, {added, failed}}));
+  ASSERT_TRUE(back) << back.error().message;
+  ASSERT_EQ(back->inputs.size(), 2u);
+  EXPECT_EQ(back->inputs[0].note, added.note);
+  EXPECT_FALSE(back->inputs[0].note_rejects);
+  EXPECT_TRUE(back->inputs[1].note_rejects);
+  Applied a = step(s, 1, 1000, back->inputs);
+  ASSERT_EQ(a.acks.size(), 1u);
+  EXPECT_EQ(a.acks[0].watermark, 2u);
+  EXPECT_EQ(a.acks[0].rejected_seq, 2u);
+  EXPECT_EQ(a.acks[0].reason, failed.note);
+  EXPECT_TRUE(logged(a, "replica r4: add done"));
+  EXPECT_EQ(digests(s).state, before.state);  // no MonitorArea: the note's input was not applied
+  EXPECT_FALSE(a.report.reorganized);
+  // A duplicate of the note is not applied again.
+  Applied again = step(s, 1, 1001, {added});
+  EXPECT_EQ(again.acks[0].watermark, 2u);
+  EXPECT_FALSE(logged(again, "add done"));
+  // note_rejects without a note is refused by the codec (and so is a note that is not a string).
+  nlohmann::json j = nlohmann::json::parse(encode_command(Command{1, 1, {from("console/op", 3, 3, Reorganize{})}}));
+  ASSERT_TRUE(decode_command(j.dump()));
+  j["inputs"][0]["note_rejects"] = true;
+  auto bad = decode_command(j.dump());
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("note_rejects"), std::string::npos) << bad.error().message;
+  j["inputs"][0].erase("note_rejects");
+  j["inputs"][0]["note"] = 7;
+  EXPECT_FALSE(decode_command(j.dump()));
 }
 
 TEST(ReplicatedIntake, AGapIsNotAppliedIsLoggedAndLeavesTheWatermark) {

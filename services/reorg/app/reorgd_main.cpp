@@ -50,6 +50,10 @@ int main(int argc, char** argv) {
                  "the Raft cluster for a new journal, comma-separated names (a journal that has one keeps its own;\n"
                  "3 tolerates one failure, 2 none)")
       ->capture_default_str();
+  bool join = false;
+  app.add_flag("--join", join,
+               "a new replica joining a running cluster: its new journal gets no configuration; it waits until\n"
+               "an operator adds it (cadre-console: replica add NAME, then replica promote NAME)");
   app.add_option("--journal", journal, "SQLite journal file (Raft's term, vote, log and snapshot); created when missing")
       ->required();
   app.add_option("--domain", domain, "DDS domain id (the Cyclone config comes from CYCLONEDDS_URI)")
@@ -107,6 +111,7 @@ int main(int argc, char** argv) {
   }
   config.replica_id = replica_id;
   config.replicas = split(replicas);
+  config.join = join;
   config.lease_ms = lease_ms;
   config.election_timeout_ms = election_ms;
   config.heartbeat_ms = heartbeat_ms;

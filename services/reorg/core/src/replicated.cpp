@@ -201,8 +201,10 @@ class Fnv1a {  // as digest.cpp's, for ReplicaDigests
 std::string encode_command(const Command& c) {
   json inputs = json::array();
   for (const Envelope& e : c.inputs) {
-    inputs.push_back(
-        {{"source", e.source}, {"incarnation", e.incarnation}, {"seq", e.seq}, {"input", encode(e.input)}});
+    json one{{"source", e.source}, {"incarnation", e.incarnation}, {"seq", e.seq}, {"input", encode(e.input)}};
+    if (!e.note.empty()) one["note"] = e.note;
+    if (e.note_rejects) one["note_rejects"] = true;
+    inputs.push_back(std::move(one));
   }
   return dump({{"term", c.term}, {"time_ms", c.time_ms}, {"inputs", std::move(inputs)}});
 }
@@ -226,7 +228,7 @@ Result<Command> decode_command(std::string_view bytes) {
   for (std::size_t i = 0; i < inputs->size(); ++i) {
     const json& e = (*inputs)[i];
     const std::string where = fmt::format("inputs[{}]", i);
-    if (auto ok = object_with(e, {"source", "incarnation", "seq", "input"}, where); !ok) {
+    if (auto ok = object_with(e, {"source", "incarnation", "seq", "input", "note", "note_rejects"}, where); !ok) {
       return std::unexpected(ok.error());
     }
     CADRE_REPLICATED_TRY(source_j, field(e, "source", where));
@@ -242,7 +244,23 @@ Result<Command> decode_command(std::string_view bytes) {
     CADRE_REPLICATED_TRY(input_j, field(e, "input", where));
     auto input = decode_input(*input_j);
     if (!input) return fail(ErrorCode::kInvalidInput, "{}.input: {}", where, input.error().message);
-    c.inputs.push_back(Envelope{source, seq, std::move(*input), incarnation});
+    std::string note;
+    if (e.contains("note")) {
+      const json& n = e.at("note");
+      if (!n.is_string() || n.get_ref<const std::string&>().empty() || n.get_ref<const std::string&>().size() > 1024) {
+        return fail(ErrorCode::kInvalidInput, "{}: 'note' must be a string of 1 to 1024 bytes", where);
+      }
+      note = n.get<std::string>();
+    }
+    bool note_rejects = false;
+    if (e.contains("note_rejects")) {
+      const json& r = e.at("note_rejects");
+      if (!r.is_boolean() || note.empty()) {
+        return fail(ErrorCode::kInvalidInput, "{}: 'note_rejects' must be a boolean, with a 'note'", where);
+      }
+      note_rejects = r.get<bool>();
+    }
+    c.inputs.push_back(Envelope{source, seq, std::move(*input), incarnation, std::move(note), note_rejects});
   }
   return c;
 }
@@ -370,7 +388,13 @@ void ReplicatedState::intake(const Envelope& e, std::uint64_t term, Applied& out
                                   printable(e.source), rec.watermark + 1));
   } else if (e.seq == rec.watermark + 1) {
     rec.watermark = e.seq;
-    if (auto ok = control_.defer(e.input); !ok) {
+    if (!e.note.empty()) {
+      out.log.push_back(fmt::format("input {} of {}: {}", e.seq, printable(e.source), e.note));
+      if (e.note_rejects) {
+        ack.rejected_seq = e.seq;
+        ack.reason = e.note;
+      }
+    } else if (auto ok = control_.defer(e.input); !ok) {
       out.log.push_back(fmt::format("rejected input {} (incarnation {}) of {}: {}", e.seq, e.incarnation,
                                     printable(e.source), ok.error().message));
       ack.rejected_seq = e.seq;

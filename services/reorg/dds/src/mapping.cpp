@@ -521,6 +521,9 @@ std::string_view to_string(CommandKind k) {
     case CommandKind::kForbid: return "forbid";
     case CommandKind::kAllow: return "allow";
     case CommandKind::kReorganize: return "reorganize";
+    case CommandKind::kAddReplica: return "add-replica";
+    case CommandKind::kPromoteReplica: return "promote-replica";
+    case CommandKind::kRemoveReplica: return "remove-replica";
   }
   return "?";
 }
@@ -540,6 +543,9 @@ bool input_fits(CommandKind kind, const Input& in) {
     case CommandKind::kForbid: return std::holds_alternative<ForbidRole>(in);
     case CommandKind::kAllow: return std::holds_alternative<AllowRole>(in);
     case CommandKind::kReorganize: return std::holds_alternative<Reorganize>(in);
+    case CommandKind::kAddReplica:
+    case CommandKind::kPromoteReplica:
+    case CommandKind::kRemoveReplica: return std::holds_alternative<Reorganize>(in);  // unused: a Raft change
   }
   return false;
 }
@@ -562,6 +568,9 @@ cadre_CommandKind to_wire(CommandKind kind) {
     case CommandKind::kForbid: return cadre_CMD_FORBID;
     case CommandKind::kAllow: return cadre_CMD_ALLOW;
     case CommandKind::kReorganize: return cadre_CMD_REORGANIZE;
+    case CommandKind::kAddReplica: return cadre_CMD_ADD_REPLICA;
+    case CommandKind::kPromoteReplica: return cadre_CMD_PROMOTE_REPLICA;
+    case CommandKind::kRemoveReplica: return cadre_CMD_REMOVE_REPLICA;
   }
   return cadre_CMD_REORGANIZE;
 }
@@ -581,6 +590,9 @@ std::optional<CommandKind> command_kind_from_wire(std::int64_t v) {
     case k(cadre_CMD_FORBID): return CommandKind::kForbid;
     case k(cadre_CMD_ALLOW): return CommandKind::kAllow;
     case k(cadre_CMD_REORGANIZE): return CommandKind::kReorganize;
+    case k(cadre_CMD_ADD_REPLICA): return CommandKind::kAddReplica;
+    case k(cadre_CMD_PROMOTE_REPLICA): return CommandKind::kPromoteReplica;
+    case k(cadre_CMD_REMOVE_REPLICA): return CommandKind::kRemoveReplica;
     default: return std::nullopt;
   }
 }
@@ -635,6 +647,7 @@ OwnedSample<cadre_OperatorCommand> to_wire(const CommandMessage& m) {
   to_wire(params, s->params);
   s->object_id = dup(object);
   s->note = dup(m.note);
+  s->replica_id = dup(m.replica);
   return s;
 }
 
@@ -708,6 +721,17 @@ Result<CommandMessage> from_wire(const cadre_OperatorCommand& w) {
     case CommandKind::kReorganize: {
       CADRE_WIRE_GET(full, bool_field(w.full, "full"), head);
       m.input = Reorganize{full ? ReorgMode::kFull : ReorgMode::kPartial};
+      break;
+    }
+    case CommandKind::kAddReplica:
+    case CommandKind::kPromoteReplica:
+    case CommandKind::kRemoveReplica: {
+      CADRE_WIRE_GET(replica, id_field(w.replica_id, "replica_id"), head);
+      if (replica.size() > 64) {
+        return fail(ErrorCode::kTooLarge, "{}: replica_id is {} bytes long (limit 64)", head, replica.size());
+      }
+      m.replica = std::move(replica);
+      m.input = Reorganize{};
       break;
     }
   }

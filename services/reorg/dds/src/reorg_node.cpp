@@ -213,7 +213,9 @@ Result<void> ReorgNode::Impl::open_journal() {
 Result<void> ReorgNode::Impl::start_raft() {
   raft::ReplicaConfig rc;
   rc.consensus.name = config.replica_id;
-  for (const auto& r : config.replicas) rc.consensus.members.push_back({r, RAFT_VOTER});
+  if (!config.join) {
+    for (const auto& r : config.replicas) rc.consensus.members.push_back({r, RAFT_VOTER});
+  }
   rc.consensus.election_timeout_ms = config.election_timeout_ms;
   rc.consensus.heartbeat_timeout_ms = config.heartbeat_ms;
   rc.consensus.seed = raft::server_id(config.replica_id) ^ static_cast<std::uint64_t>(steady_ms());
@@ -235,7 +237,10 @@ Result<void> ReorgNode::Impl::start_raft() {
   }
   log(fmt::format("replica {}: journal {} at log index {}, term {}, members {}", config.replica_id, config.journal_path,
                   consensus().last_index(), consensus().term(), members));
-  if (voters == 2) {
+  if (config.join && consensus().configuration().empty()) {
+    log(fmt::format("replica {} waits to be added to the cluster (cadre-console: replica add {})", config.replica_id,
+                    config.replica_id));
+  } else if (voters == 2) {
     log("warning: 2 voting replicas are not fault tolerant: a majority is both, so losing either stops the service");
   } else if (voters == 1) {
     log("warning: a single voting replica: no fault tolerance (a majority of one)");
@@ -419,6 +424,16 @@ Result<void> ReorgNode::Impl::take_inputs(raft::ReplicaOutput& out) {
         log(fmt::format("ignored {} {} from '{}': {}", what, s->seq, sender != nullptr ? sender : "",
                         m.error().message));
         return;
+      }
+      if constexpr (std::is_same_v<std::decay_t<decltype(*m)>, wire::CommandMessage>) {
+        if (wire::is_membership(m->kind)) {
+          using M = raft::Replica::Membership;
+          const M what = m->kind == wire::CommandKind::kAddReplica       ? M::kAdd
+                         : m->kind == wire::CommandKind::kPromoteReplica ? M::kPromote
+                                                                         : M::kRemove;
+          replica->change_membership(wire::to_envelope(*m), what, m->replica, out);
+          return;
+        }
       }
       replica->offer(wire::to_envelope(*m), out);
     });
@@ -679,6 +694,7 @@ Result<void> ReorgNode::configure(NodeConfig config) {
   if (impl_->configured) return fail(ErrorCode::kConflict, "ReorgNode::configure: already configured");
   if (config.replica_id.empty()) return fail(ErrorCode::kInvalidInput, "replica id: must not be empty");
   if (config.replicas.empty()) config.replicas = {config.replica_id};
+  if (config.join) config.replicas = {config.replica_id};
   if (std::find(config.replicas.begin(), config.replicas.end(), config.replica_id) == config.replicas.end()) {
     return fail(ErrorCode::kInvalidInput, "replicas: the list does not name this replica '{}'", config.replica_id);
   }

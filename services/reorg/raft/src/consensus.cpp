@@ -170,7 +170,7 @@ Result<void> Consensus::start() {
     raft_close(raft_.get(), nullptr);
     return fail(loaded.error().code, "raft store: {}", loaded.error().message);
   }
-  if (loaded->term == 0 && loaded->entries.empty() && !loaded->snapshot) {
+  if (loaded->term == 0 && loaded->entries.empty() && !loaded->snapshot && !config_.members.empty()) {
     raft_configuration conf;
     raft_configuration_init(&conf);
     for (const Member& m : config_.members) {

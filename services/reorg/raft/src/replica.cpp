@@ -34,6 +34,62 @@ void Replica::offer(Envelope e, ReplicaOutput& out) {
   }
 }
 
+void Replica::change_membership(Envelope request, Membership what, const std::string& replica,
+                                ReplicaOutput& out) {
+  if (led_term_ == 0 || !ready_) return;
+  const auto rec = state().sender(request.source);
+  const bool same = rec && rec->incarnation == request.incarnation;
+  if (same && request.seq <= rec->watermark) {
+    out.acks.push_back(Ack{request.source, request.incarnation, rec->watermark, led_term_, 0, {}, 0});
+    return;
+  }
+  // Its turn only: the next number of its sender, and no other change under way.
+  if (changing_ || request.seq != (same ? rec->watermark : 0) + 1) return;
+  for (const Envelope& n : notes_) {
+    if (n.source == request.source && n.seq == request.seq) return;  // made, its note not yet applied
+  }
+  const char* verb = what == Membership::kAdd ? "add" : what == Membership::kPromote ? "promote" : "remove";
+  auto done = [this, term = led_term_, request, verb, replica](Result<std::uint64_t> r) {
+    changing_ = false;
+    if (led_term_ != term) return;  // the sender resends it to the next leader
+    Envelope note = request;
+    note.input = Reorganize{};
+    if (r) {
+      note.note = fmt::format("replica {}: {} done, members now {}", replica, verb, members_text());
+    } else {
+      note.note = fmt::format("replica {}: {} failed: {}", replica, verb, r.error().message);
+      note.note_rejects = true;
+    }
+    pending_log_.push_back(note.note);
+    notes_.push_back(std::move(note));
+  };
+  Result<void> started = what == Membership::kAdd       ? consensus_->add(replica, done)
+                         : what == Membership::kPromote ? consensus_->assign(replica, RAFT_VOTER, done)
+                                                        : consensus_->remove(replica, done);
+  if (!started) {
+    // Refused at once (an unknown or duplicate id, not the leader): the request is answered.
+    Envelope note = request;
+    note.input = Reorganize{};
+    note.note = fmt::format("replica {}: {} refused: {}", replica, verb, started.error().message);
+    note.note_rejects = true;
+    out.log.push_back(note.note);
+    notes_.push_back(std::move(note));
+    return;
+  }
+  changing_ = true;
+  out.log.push_back(fmt::format("replica {}: {} under way (asked by {} #{})", replica, verb, request.source,
+                                request.seq));
+}
+
+std::string Replica::members_text() const {
+  std::string s;
+  for (const Member& m : consensus_->configuration()) {
+    s += fmt::format("{}{}:{}", s.empty() ? "" : ",", m.name,
+                     m.role == RAFT_VOTER ? "voter" : m.role == RAFT_STANDBY ? "standby" : "spare");
+  }
+  return s;
+}
+
 void Replica::follow_leadership(ReplicaOutput& out) {
   const bool leader = consensus_->is_leader();
   const std::uint64_t term = consensus_->term();
@@ -42,6 +98,7 @@ void Replica::follow_leadership(ReplicaOutput& out) {
                                   config_.consensus.name, led_term_, term, consensus_->leader_name()));
     out.stepped_down = true;
     intake_.reset();
+    notes_.clear();
     led_term_ = 0;
     ready_ = false;
     publish_all_pending_ = false;
@@ -106,6 +163,8 @@ void Replica::propose(const AgentView& agents, ReplicaOutput& out) {
     std::vector<Envelope> inputs;
     const bool observation = !observing_ && !(inputs = observe(agents)).empty();
     const std::size_t observed = inputs.size();
+    for (auto& n : notes_) inputs.push_back(std::move(n));
+    notes_.clear();
     const std::size_t room =
         config_.max_inputs_per_command > observed ? config_.max_inputs_per_command - observed : 0;
     for (auto& e : intake_.take(room, state())) inputs.push_back(std::move(e));

@@ -22,6 +22,12 @@ struct Envelope {
   // The sender's incarnation (replicated.hpp); the leader's own ("reorgd/...") carry its term.
   // Last, so that {source, seq, input} still initializes one (incarnation 0).
   std::uint64_t incarnation = 0;
+  // Non-empty: not for the organization. A change the leader made outside the state (a Raft
+  // membership change an operator asked for), logged with this text when applied; it advances
+  // the sender's watermark like any input, so the request is acknowledged exactly once, and its
+  // `input` is ignored. note_rejects: the change failed; the ack rejects the input with the note.
+  std::string note{};
+  bool note_rejects = false;
 };
 
 }  // namespace cadre::reorg

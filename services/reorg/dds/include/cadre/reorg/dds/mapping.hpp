@@ -154,8 +154,12 @@ struct ObjectReportMessage {
 
 enum class CommandKind {
   kMonitor, kIdentify, kRaise, kAchieved, kFailed, kSetPossesses, kDecommission, kReadmit,
-  kPin, kUnpin, kForbid, kAllow, kReorganize
+  kPin, kUnpin, kForbid, kAllow, kReorganize,
+  kAddReplica, kPromoteReplica, kRemoveReplica  // Raft membership: `replica`; the input is unused
 };
+[[nodiscard]] constexpr bool is_membership(CommandKind k) {
+  return k == CommandKind::kAddReplica || k == CommandKind::kPromoteReplica || k == CommandKind::kRemoveReplica;
+}
 [[nodiscard]] std::string_view to_string(CommandKind k);
 
 struct Identification {
@@ -178,6 +182,7 @@ struct CommandMessage {
   std::optional<Identification> identification;  // kIdentify only (required there)
   std::string note;
   std::uint64_t incarnation = 0;  // the console's
+  std::string replica;            // kAddReplica, kPromoteReplica, kRemoveReplica: the replica's name
 };
 [[nodiscard]] bool input_fits(CommandKind kind, const Input& input);
 [[nodiscard]] Envelope to_envelope(const CommandMessage& m);

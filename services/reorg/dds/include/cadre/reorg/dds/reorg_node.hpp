@@ -54,6 +54,9 @@ struct NodeConfig {
   // The Raft cluster's members for a new journal (a journal that has one keeps its own); must
   // contain replica_id. 3 tolerates one failure; 2 tolerates none (said at start).
   std::vector<std::string> replicas{};
+  // A replica that joins a running cluster: its new journal gets no configuration of its own; it
+  // waits until the leader adds it (an operator's add-replica command) and sends it the log.
+  bool join = false;
   std::int64_t lease_ms = 500;           // own liveliness lease and agents' expected lease
   unsigned election_timeout_ms = 300;    // Raft: randomized in [T, 2T]
   unsigned heartbeat_ms = 50;            // Raft: the leader's heartbeat period

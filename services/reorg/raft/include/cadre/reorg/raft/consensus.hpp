@@ -59,7 +59,8 @@ struct Member {
 
 struct ConsensusConfig {
   std::string name;                 // this replica
-  std::vector<Member> members;      // the initial configuration, for a new store
+  std::vector<Member> members;      // the initial configuration, for a new store; empty: join
+                                    // (wait for a leader to add this server and send it the log)
   unsigned election_timeout_ms = 300;  // libraft randomizes each timeout in [T, 2T]
   unsigned heartbeat_timeout_ms = 50;
   // A leader that sent a snapshot and heard no result in this long sends it again. libraft's

@@ -72,6 +72,14 @@ class Replica {
   void deliver(std::string_view bytes) { consensus_->deliver(bytes); }
   // The leader's intake (ignored, and nothing acked, on a follower: the sender resends).
   void offer(Envelope e, ReplicaOutput& out);
+  // An operator's Raft membership change (request's source, seq and incarnation number it like
+  // any input): the leader makes it (add: as a spare, promote: to voter, remove), one at a time,
+  // then logs a note input that advances the sender's watermark (rejecting it, with libraft's
+  // reason, if the change failed), so it is acknowledged once, after commit. A duplicate of an
+  // applied request is acknowledged again; one that arrives while another change is under way
+  // waits for the sender to resend it.
+  enum class Membership { kAdd, kPromote, kRemove };
+  void change_membership(Envelope request, Membership what, const std::string& replica, ReplicaOutput& out);
   [[nodiscard]] ReplicaOutput step(const AgentView& agents);
   void close() { consensus_->close(); }
 
@@ -89,6 +97,7 @@ class Replica {
   void propose(const AgentView& agents, ReplicaOutput& out);
   void drain(ReplicaOutput& out);
   std::vector<Envelope> observe(const AgentView& agents);
+  [[nodiscard]] std::string members_text() const;
 
   ReplicaConfig config_;
   CadreIo::Clock clock_;
@@ -104,6 +113,8 @@ class Replica {
   bool observing_ = false;      // an observation command is in flight
   std::uint64_t observation_seq_ = 0;
   std::vector<std::string> pending_log_;  // from callbacks, for the next output
+  bool changing_ = false;                 // a membership change is under way
+  std::vector<Envelope> notes_;           // membership notes to propose
 };
 
 }  // namespace cadre::reorg::raft
