@@ -1,7 +1,8 @@
 // cadre-bridge: one robot's Execution Component (robot_bridge/app Bridge). Flags -> Bridge::create
 // (robot config, organization, devices, DDS) -> READY=1 -> loop until SIGTERM/SIGINT.
 // Exit codes: 0 stopped by a signal, 1 DDS or outbox failure while running, 2 bad flags or config,
-// or a device that cannot be opened at all (a missing CAN interface, camera or sim socket).
+// a state dir that cannot be created or written, an outbox state in use by another bridge, or a
+// device that cannot be opened at all (a missing CAN interface, camera or sim socket).
 #include <atomic>
 #include <csignal>
 #include <cstdlib>
@@ -30,7 +31,13 @@ int main(int argc, char** argv) {
   app.add_option("--camera", camera, "camera: /dev/videoN, a video file, sim:PATH (cadre-sim), or none");
   app.add_option("--start-pose", pose, "x,y,theta (m, m, rad): where odometry starts in the world")
       ->default_str("0,0,0");
-  app.add_option("--state-file", o.state_file, "outbox state (sequence numbers, unacknowledged events)");
+  app.add_option("--state-dir", o.state_dir,
+                 "folder of the outbox state (incarnation, sequence numbers, unacknowledged events); it must\n"
+                 "survive a reboot (systemd: StateDirectory=cadre); created if missing")
+      ->capture_default_str();
+  app.add_option("--state-file", o.state_file,
+                 "the outbox state file (default: the robot config's state_file, else <id>.outbox.json);\n"
+                 "relative: under --state-dir");
   app.add_option("--domain", o.domain_id, "DDS domain id (the Cyclone config comes from CYCLONEDDS_URI)")
       ->capture_default_str()->check(CLI::Range(0u, 232u));
   app.add_option("--lease-ms", o.lease_ms, "liveliness lease")->capture_default_str()
@@ -38,9 +45,10 @@ int main(int argc, char** argv) {
   app.add_option("--tick-ms", o.tick_ms, "loop period")->capture_default_str()
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1000}));
   app.footer("Exit codes: 0 stopped by SIGTERM/SIGINT, 1 DDS or outbox failure while running, 2 bad flags,\n"
-             "config or device. Example (with cadre-sim running):\n"
+             "config, state dir or device. Example (with cadre-sim running):\n"
              "  cadre-bridge --robot config/robots/patroller.yaml --org config/organizations/ied.yaml \\\n"
-             "    --id patroller-1 --base 127.0.0.1:8101 --camera sim:/tmp/cadre-sim/patroller-1.camera");
+             "    --id patroller-1 --base 127.0.0.1:8101 --camera sim:/tmp/cadre-sim/patroller-1.camera \\\n"
+             "    --state-dir /var/lib/cadre");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

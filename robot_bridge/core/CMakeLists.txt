@@ -12,6 +12,7 @@ cadre_add_library(NAME bridge_core
     src/roles.cpp
     src/role_control.cpp
     src/outbox.cpp
+    src/sender.cpp
   PUBLIC_DEPS cadre::common cadre::reorg_core Eigen3::Eigen
   PRIVATE_DEPS cadre::reorg_config yaml-cpp)
 target_include_directories(cadre_bridge_core PRIVATE ${PROJECT_SOURCE_DIR}/services/reorg/config/src)

@@ -1,6 +1,7 @@
 // cadre-test-agent: a scriptable stand-in robot (cadre/test_agent/test_agent.hpp): announces an
 // agent, prints its assignment changes on stdout, raises the events it reads on stdin.
-// Exit codes: 0 stopped by SIGTERM/SIGINT, 1 DDS failure, 2 bad flags.
+// Exit codes: 0 stopped by SIGTERM/SIGINT, 1 DDS failure, 2 bad flags, a state dir that cannot be
+// created or written, or an outbox state that is malformed or in use by another process.
 #include <poll.h>
 #include <unistd.h>
 
@@ -15,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "cadre/bridge/outbox.hpp"
 #include "cadre/test_agent/test_agent.hpp"
 
 namespace {
@@ -35,6 +37,7 @@ void print_line(const std::string& line) {
 
 int main(int argc, char** argv) {
   cadre::test_agent::Config config;
+  config.state_dir = cadre::bridge::kDefaultStateDir;
   std::string possesses;
   CLI::App app{"cadre-test-agent: a stand-in robot for system tests. Announces an agent on cadre/agents,\n"
                "prints 'assigned GOALID ROLE CLASS' / 'withdrawn GOALID' (and 'epoch N', 'acked N',\n"
@@ -49,6 +52,10 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::Range(std::int64_t{10}, std::int64_t{3600000}));
   app.add_option("--domain", config.domain_id, "DDS domain id (the Cyclone config comes from CYCLONEDDS_URI)")
       ->capture_default_str()->check(CLI::Range(0u, 232u));
+  app.add_option("--state-dir", config.state_dir,
+                 "folder of its outbox state (<id>.outbox.json: incarnation, sequence numbers, unacknowledged\n"
+                 "events); created if missing. Tests: pass a folder of their own")
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -62,6 +69,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   config.possesses = std::move(*caps);
+  if (auto ok = cadre::bridge::prepare_state_dir(config.state_dir); !ok) {
+    fmt::print(stderr, "cadre-test-agent: {} (--state-dir)\n", ok.error().message);
+    return 2;
+  }
 
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);
@@ -69,7 +80,8 @@ int main(int argc, char** argv) {
   auto agent = cadre::test_agent::TestAgent::create(config, print_line);
   if (!agent) {
     fmt::print(stderr, "cadre-test-agent: {}\n", agent.error().message);
-    return agent.error().code == cadre::ErrorCode::kInvalidInput ? 2 : 1;
+    const auto code = agent.error().code;  // kConflict: the state file is another process's
+    return code == cadre::ErrorCode::kInvalidInput || code == cadre::ErrorCode::kConflict ? 2 : 1;
   }
   // The loop looks at the readers every 20 ms (cadre-bridge's default tick), or every lease/5 if
   // that is shorter: an assignment is followed within 20 ms, and liveliness is asserted in time.

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -100,6 +101,7 @@ struct Bridge::Impl {
   void read_bus(TimePoint now);
   bridge::HealthReadings readings(TimePoint now) const;
   Result<void> act(const bridge::TickOutput& out, TimePoint now);
+  void renew(std::uint64_t above);
   Result<void> step(TimePoint now);
 };
 
@@ -275,9 +277,29 @@ Result<void> Bridge::Impl::act(const bridge::TickOutput& out, TimePoint now) {
   }
   for (const bridge::Outgoing& o : outbox->due(now)) {
     wire::EventBody body = std::visit([](const auto& b) -> wire::EventBody { return b; }, o.body);
-    if (auto ok = link->send(wire::EventMessage{wire::SenderId{o.sender}, o.seq, std::move(body)}); !ok) return ok;
+    wire::EventMessage m{wire::SenderId{o.sender}, o.seq, std::move(body), o.incarnation};
+    if (auto ok = link->send(m); !ok) return ok;
   }
   return {};
+}
+
+// The service refused the outbox's incarnation (it forgot this sender, or knows a newer
+// incarnation of it): the pending events were not applied; they go again under a new
+// incarnation, renumbered from 1, persisted before the next due() hands them out.
+void Bridge::Impl::renew(std::uint64_t above) {
+  const std::uint64_t old = outbox->incarnation();
+  auto r = outbox->acknowledge({old, 0, above});
+  if (!r) {
+    log(fmt::format("outbox: the service refused incarnation {}; a new one cannot be written: {} (retried at the "
+                    "next refusal)",
+                    old, r.error().message));
+    return;
+  }
+  if (!r->renewal) return;
+  log(fmt::format("outbox: the service refused incarnation {} (start above {}): now incarnation {}, {} pending "
+                  "events renumbered from 1",
+                  r->renewal->from, r->renewal->above, r->renewal->to, r->renewal->renumbered));
+  if (auto ok = link->set_incarnation(r->renewal->to); !ok) log(fmt::format("events: {}", ok.error().message));
 }
 
 Result<void> Bridge::Impl::step(TimePoint now) {
@@ -290,9 +312,12 @@ Result<void> Bridge::Impl::step(TimePoint now) {
   for (const auto& e : u->errors) log(e);
   for (const auto& [seq, reason] : u->rejected) log(fmt::format("event {} rejected: {}", seq, reason));
   if (u->acked) {
-    if (auto ok = outbox->acknowledge(*u->acked); !ok) log(fmt::format("outbox: {}", ok.error().message));
+    if (auto ok = outbox->acknowledge({u->incarnation, *u->acked, 0}); !ok) {
+      log(fmt::format("outbox: {}", ok.error().message));
+    }
     if (auto ok = link->forget_through(*u->acked); !ok) log(fmt::format("events: {}", ok.error().message));
   }
+  if (u->renew_above) renew(*u->renew_above);
   if (u->held != held) {
     std::vector<bridge::RoleAssignment> as;
     for (const auto& [g, h] : u->held) {
@@ -357,32 +382,49 @@ Result<std::unique_ptr<Bridge>> Bridge::create(BridgeOptions options) {
   impl->options = std::move(options);
   impl->config = std::move(*config);
   BridgeOptions& o = impl->options;
+  const std::string config_id = impl->config.id.value();
   if (!o.agent_id.empty()) impl->config.id = reorg::AgentId{o.agent_id};
   const std::string id = impl->config.id.value();
   impl->start = {o.start_x, o.start_y, o.start_theta};
 
-  std::vector<std::string> types;
-  for (const auto& t : impl->config.agent_types) types.push_back(t.value());
-  auto link = bridge_dds::AgentLink::create({id, types, o.lease_ms, o.domain_id});
-  if (!link) return std::unexpected(link.error());
-  impl->link = std::move(*link);
-
-  std::string state_file = !o.state_file.empty()            ? o.state_file
-                           : !impl->config.state_file.empty() ? impl->config.state_file
-                                                               : fmt::format("/tmp/cadre-{}.outbox.json", id);
+  // The outbox first: a state dir that cannot be used stops the bridge before it joins the team.
+  // The config's state_file is its robot's: a bridge that runs the config under another --id
+  // (one patroller.yaml for three patrollers) gets <id>.outbox.json instead of sharing it.
+  const bool own_config = o.agent_id.empty() || o.agent_id == config_id;
+  const std::string state_file =
+      bridge::state_path(o.state_dir, !o.state_file.empty()                           ? o.state_file
+                                      : own_config && !impl->config.state_file.empty() ? impl->config.state_file
+                                                                                       : id + ".outbox.json");
+  std::string folder = std::filesystem::path{state_file}.parent_path().string();
+  if (auto ok = bridge::prepare_state_dir(folder.empty() ? "." : folder); !ok) {
+    return fail(ok.error().code, "{} (--state-dir)", ok.error().message);
+  }
   impl->store = std::make_unique<bridge::FileStateStore>(state_file);
-  auto box = bridge::Outbox::open(impl->link->source(), *impl->store);
+  if (auto ok = impl->store->lock(); !ok) return std::unexpected(ok.error());
+  auto box = bridge::Outbox::open(bridge_dds::AgentLink::source_for(id), *impl->store);
   if (!box) return fail(box.error().code, "outbox {}: {}", state_file, box.error().message);
   impl->outbox.emplace(std::move(*box));
+  if (impl->outbox->upgraded()) {
+    impl->log(fmt::format("outbox {}: a version 1 state (before incarnations), upgraded: incarnation {}, {} "
+                          "pending events renumbered from 1",
+                          state_file, impl->outbox->incarnation(), impl->outbox->pending()));
+  }
+
+  std::vector<std::string> types;
+  for (const auto& t : impl->config.agent_types) types.push_back(t.value());
+  auto link = bridge_dds::AgentLink::create({id, types, o.lease_ms, o.domain_id, impl->outbox->incarnation()});
+  if (!link) return std::unexpected(link.error());
+  impl->link = std::move(*link);
 
   impl->health.emplace(impl->config);
   // Object ids unique to this run of this robot: "<id>.<start time in ms>-<n>".
   const auto t0 = to_ms(bridge::Clock::now());
   impl->rcc.emplace(bridge::RoleControl::from_config(impl->config, fmt::format("{}.{}", id, t0)));
   if (auto ok = impl->open_devices(bridge::Clock::now()); !ok) return std::unexpected(ok.error());
-  impl->log(fmt::format("bridge {} ({}) up: base {}, CAN {}, camera {}; outbox {} (next seq {})", id,
-                        fmt::join(types, ","), impl->base ? "yes" : "no", impl->bus ? "yes" : "no",
-                        impl->camera_source ? "yes" : "no", state_file, impl->outbox->next_seq()));
+  impl->log(fmt::format("bridge {} ({}) up: base {}, CAN {}, camera {}; outbox {} (incarnation {}, next seq {})",
+                        id, fmt::join(types, ","), impl->base ? "yes" : "no", impl->bus ? "yes" : "no",
+                        impl->camera_source ? "yes" : "no", state_file, impl->outbox->incarnation(),
+                        impl->outbox->next_seq()));
   return std::unique_ptr<Bridge>{new Bridge{std::move(impl)}};
 }
 

@@ -1,13 +1,18 @@
 #include "cadre/bridge/outbox.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -17,7 +22,7 @@ namespace cadre::bridge {
 
 namespace {
 
-constexpr int kStateVersion = 1;
+constexpr int kStateVersion = 2;  // 1: no incarnation (read and upgraded)
 constexpr std::size_t kMaxStateBytes = std::size_t{64} << 20;
 
 // The one place POSIX errors become cadre errors here.
@@ -46,6 +51,54 @@ reorg::Input to_input(const OutboxBody& b) {
 }
 
 }  // namespace
+
+FileStateStore::~FileStateStore() {
+  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the flock
+}
+
+Result<void> FileStateStore::lock() {
+  if (lock_fd_ >= 0) return {};
+  const std::string path = path_ + ".lock";
+  Fd fd{::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644)};
+  if (fd.get() < 0) return posix_error("cannot create the lock file", path);
+  while (::flock(fd.get(), LOCK_EX | LOCK_NB) != 0) {
+    if (errno == EINTR) continue;
+    if (errno == EWOULDBLOCK) {
+      return fail(ErrorCode::kConflict, "state file '{}' is in use by another process (it holds '{}')", path_,
+                  path);
+    }
+    return posix_error("cannot lock", path);
+  }
+  lock_fd_ = fd.release();
+  return {};
+}
+
+Result<void> prepare_state_dir(const std::string& dir) {
+  if (dir.empty()) return fail(ErrorCode::kInvalidInput, "state dir: must not be empty");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return fail(ErrorCode::kIo, "state dir '{}': cannot be created: {}", dir, ec.message());
+  if (!std::filesystem::is_directory(dir, ec)) {
+    return fail(ErrorCode::kIo, "state dir '{}': not a directory", dir);
+  }
+  // A file made and removed, not access(2): it also catches a read-only file system.
+  const std::string probe = (std::filesystem::path{dir} / fmt::format(".cadre-probe-{}", ::getpid())).string();
+  {
+    Fd fd{::open(probe.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600)};
+    if (fd.get() < 0) {
+      const int e = errno;
+      return fail(ErrorCode::kIo, "state dir '{}': cannot write in it: {}", dir, std::strerror(e));
+    }
+  }
+  if (::unlink(probe.c_str()) != 0) return posix_error("state dir: cannot remove", probe);
+  return {};
+}
+
+std::string state_path(const std::string& dir, const std::string& name) {
+  const std::filesystem::path p{name};
+  if (p.is_absolute()) return name;
+  return (std::filesystem::path{dir} / p).string();
+}
 
 Result<std::optional<std::string>> FileStateStore::load() {
   std::error_code ec;
@@ -91,18 +144,31 @@ Result<void> FileStateStore::save(const std::string& document) {
 
 Result<Outbox> Outbox::open(std::string sender, StateStore& store, OutboxOptions options) {
   if (sender.empty()) return fail(ErrorCode::kInvalidInput, "outbox: the sender must not be empty");
+  if (!options.utc_ms) options.utc_ms = utc_ms_now;
   Outbox box{std::move(sender), store, options};
   auto doc = store.load();
   if (!doc) return std::unexpected(doc.error());
-  if (!*doc) return box;
+  if (!*doc) {
+    box.incarnation_ = next_incarnation(box.options_.utc_ms());
+    return box;
+  }
   const nlohmann::json j = nlohmann::json::parse(**doc, nullptr, false);
   auto bad = [](std::string_view why) { return fail(ErrorCode::kInvalidInput, "outbox state: {}", why); };
   if (j.is_discarded() || !j.is_object()) return bad("not a JSON object");
-  if (!j.contains("version") || j["version"] != kStateVersion) return bad("unknown version");
+  if (!j.contains("version") || !j["version"].is_number_integer() || (j["version"] != 1 && j["version"] != 2)) {
+    return bad(fmt::format("unknown version (this bridge reads 1 and {})", kStateVersion));
+  }
+  const bool v1 = j["version"] == 1;
   if (!j.contains("sender") || !j["sender"].is_string()) return bad("no sender");
   if (j["sender"].get<std::string>() != box.sender_) {
     return fail(ErrorCode::kConflict, "outbox state belongs to sender '{}', not '{}'", j["sender"].get<std::string>(),
                 box.sender_);
+  }
+  if (!v1) {
+    if (!j.contains("incarnation") || !j["incarnation"].is_number_unsigned() || j["incarnation"] == 0) {
+      return bad("incarnation must be an unsigned integer >= 1");
+    }
+    box.incarnation_ = j["incarnation"].get<std::uint64_t>();
   }
   if (!j.contains("next_seq") || !j["next_seq"].is_number_unsigned() || !j.contains("acked") ||
       !j["acked"].is_number_unsigned()) {
@@ -134,6 +200,13 @@ Result<Outbox> Outbox::open(std::string sender, StateStore& store, OutboxOptions
     }
     box.pending_.emplace(seq, std::move(entry));
   }
+  if (v1) {
+    // Numbered before incarnations: the service holds no watermark of this numbering any more,
+    // so its pending messages start a new incarnation (renumbered from 1), written now.
+    auto r = box.renew(0);
+    if (!r) return fail(r.error().code, "upgrading a version 1 outbox state: {}", r.error().message);
+    box.upgraded_ = true;
+  }
   return box;
 }
 
@@ -142,6 +215,7 @@ Result<void> Outbox::persist() const {
   for (const auto& [seq, p] : pending_) pending.push_back({{"seq", seq}, {"input", reorg::encode(to_input(p.body))}});
   const nlohmann::json j{{"version", kStateVersion},
                          {"sender", sender_},
+                         {"incarnation", incarnation_},
                          {"next_seq", next_seq_},
                          {"acked", acked_},
                          {"pending", std::move(pending)}};
@@ -168,18 +242,46 @@ std::vector<Outgoing> Outbox::due(TimePoint now) {
   for (auto& [seq, p] : pending_) {
     const bool never = !p.sent_at.has_value();
     if (!never && now - *p.sent_at < options_.resend_after) continue;
-    out.push_back({sender_, seq, p.body, !never});
+    out.push_back({sender_, incarnation_, seq, p.body, !never});
     p.sent_at = now;
   }
   return out;
 }
 
-Result<void> Outbox::acknowledge(std::uint64_t watermark) {
-  if (watermark <= acked_) return {};
-  acked_ = watermark;
-  if (next_seq_ <= watermark) next_seq_ = watermark + 1;
-  pending_.erase(pending_.begin(), pending_.upper_bound(watermark));
-  return persist();
+Result<AckResult> Outbox::acknowledge(const SenderAck& ack) {
+  AckResult r;
+  if (ack.min_incarnation != 0 && ack.min_incarnation >= incarnation_) {
+    auto renewal = renew(std::max({ack.min_incarnation, ack.incarnation, incarnation_}));
+    if (!renewal) return std::unexpected(renewal.error());
+    r.renewal = *renewal;
+    return r;
+  }
+  if (ack.incarnation != incarnation_ || ack.watermark <= acked_) return r;
+  acked_ = ack.watermark;
+  if (next_seq_ <= ack.watermark) next_seq_ = ack.watermark + 1;
+  const auto end = pending_.upper_bound(ack.watermark);
+  r.dropped = static_cast<std::size_t>(std::distance(pending_.begin(), end));
+  pending_.erase(pending_.begin(), end);
+  if (auto ok = persist(); !ok) return std::unexpected(ok.error());
+  return r;
+}
+
+Result<Renewal> Outbox::renew(std::uint64_t above) {
+  Renewal r{incarnation_, next_incarnation(options_.utc_ms(), above), above, pending_.size()};
+  std::map<std::uint64_t, Pending> renumbered;
+  std::uint64_t seq = 0;
+  for (const auto& [old_seq, p] : pending_) renumbered.emplace(++seq, Pending{p.body, std::nullopt});
+  const auto old = std::make_tuple(incarnation_, next_seq_, acked_);
+  std::swap(pending_, renumbered);
+  incarnation_ = r.to;
+  next_seq_ = seq + 1;
+  acked_ = 0;
+  if (auto ok = persist(); !ok) {
+    std::swap(pending_, renumbered);
+    std::tie(incarnation_, next_seq_, acked_) = old;
+    return std::unexpected(ok.error());
+  }
+  return r;
 }
 
 }  // namespace cadre::bridge

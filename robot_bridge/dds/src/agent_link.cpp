@@ -39,9 +39,9 @@ struct AgentLink::Impl {
   std::int64_t last_state_ms = 0;
   std::int64_t last_assert_ms = 0;
   std::map<std::uint64_t, HeldGoal> held;
-  std::uint64_t highest_epoch = 0;
-  std::uint64_t acked = 0;
-  std::map<std::uint64_t, reorg::wire::EventMessage> sent;  // for unregister by key
+  std::uint64_t held_epoch = 0;  // the term `held` is of
+  bridge::AckGate gate{"", 0};   // the highest term, this source's incarnation and watermark
+  std::map<std::uint64_t, reorg::wire::EventMessage> sent;  // of this incarnation, for unregister by key
 
   Result<void> write_state(std::int64_t now_ms) {
     ++state.heartbeat;
@@ -59,14 +59,36 @@ AgentLink::AgentLink(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 AgentLink::~AgentLink() = default;
 
 const std::string& AgentLink::source() const { return impl_->source; }
+std::string AgentLink::source_for(const std::string& agent_id) { return "bridge/" + agent_id; }
+std::uint64_t AgentLink::incarnation() const { return impl_->gate.incarnation(); }
+
+Result<void> AgentLink::set_incarnation(std::uint64_t incarnation) {
+  Impl& n = *impl_;
+  if (incarnation <= n.gate.incarnation()) {
+    return fail(ErrorCode::kInvalidInput, "incarnation {} is not above the link's {}", incarnation,
+                n.gate.incarnation());
+  }
+  n.gate.renew(incarnation);
+  // The old numbering's instances: the renumbered events reuse some of their keys, the rest
+  // would stay registered for nothing.
+  Result<void> result;
+  for (auto& [seq, event] : n.sent) {
+    auto w = wire::to_wire(event);
+    if (auto ok = n.event_writer->unregister(*w); !ok && result) result = ok;
+  }
+  n.sent.clear();
+  return result;
+}
 
 Result<std::unique_ptr<AgentLink>> AgentLink::create(const LinkConfig& config) {
   if (config.agent_id.empty()) return fail(ErrorCode::kInvalidInput, "agent id: must not be empty");
   if (config.types.empty()) return fail(ErrorCode::kInvalidInput, "agent types: at least one");
   if (config.lease_ms < 10) return fail(ErrorCode::kInvalidInput, "lease: {} ms is below 10 ms", config.lease_ms);
+  if (config.incarnation == 0) return fail(ErrorCode::kInvalidInput, "incarnation: must be >= 1");
   auto impl = std::make_unique<Impl>();
   impl->config = config;
-  impl->source = "bridge/" + config.agent_id;
+  impl->source = source_for(config.agent_id);
+  impl->gate = bridge::AckGate{impl->source, config.incarnation};
   cd::ParticipantOptions po;
   po.name = "cadre-bridge/" + config.agent_id;
   po.user_data = config.agent_id;
@@ -125,6 +147,10 @@ Result<void> AgentLink::set_state(const std::map<std::string, double>& possesses
 }
 
 Result<void> AgentLink::send(const wire::EventMessage& event) {
+  if (event.incarnation != impl_->gate.incarnation()) {
+    return fail(ErrorCode::kInvalidInput, "event {} of incarnation {}: the link sends incarnation {}", event.seq,
+                event.incarnation, impl_->gate.incarnation());
+  }
   auto w = wire::to_wire(event);
   if (auto ok = impl_->event_writer->write(*w); !ok) return ok;
   impl_->sent.insert_or_assign(event.seq, event);
@@ -167,19 +193,21 @@ void AgentLink::Impl::take_assignments(LinkUpdate& u) {
     batch.push_back(std::move(*m));
   });
   if (!drained) u.errors.push_back(fmt::format("assignments: {}", drained.error().message));
-  std::uint64_t newest = highest_epoch;
-  for (const auto& m : batch) newest = std::max(newest, m.epoch);
+  bool newest_in_batch = false;
+  for (const auto& m : batch) (void)gate.admit_term(m.epoch);  // raises the highest term
+  const std::uint64_t term = gate.highest_term();
+  for (const auto& m : batch) newest_in_batch = newest_in_batch || m.epoch == term;
   const auto before = held;
-  if (newest > highest_epoch) {
-    highest_epoch = newest;
+  if (newest_in_batch && term > held_epoch) {
+    held_epoch = term;
     std::set<std::uint64_t> kept;
     for (const auto& m : batch) {
-      if (m.epoch == highest_epoch && m.assignment.agent.value() == config.agent_id) kept.insert(m.assignment.goal.value);
+      if (m.epoch == term && m.assignment.agent.value() == config.agent_id) kept.insert(m.assignment.goal.value);
     }
     std::erase_if(held, [&](const auto& kv) { return !kept.contains(kv.first); });
   }
   for (const auto& m : batch) {
-    if (m.epoch < highest_epoch) continue;
+    if (m.epoch < term) continue;  // an older leader's (the term may have come from an ack)
     const std::uint64_t goal = m.assignment.goal.value;
     if (m.assignment.agent.value() == config.agent_id) {
       held[goal] = HeldGoal{goal, m.assignment.role.value(), m.goal_class.value(), m.params, m.epoch};
@@ -199,10 +227,14 @@ void AgentLink::Impl::take_acks(LinkUpdate& u) {
       u.errors.push_back(fmt::format("ignored ack: {}", m.error().message));
       return;
     }
-    if (m->source.value() != source || m->applied <= acked) return;
-    if (m->rejected_seq > acked) u.rejected.emplace_back(m->rejected_seq, m->rejected_reason);
-    acked = m->applied;
-    u.acked = acked;
+    const bridge::AckDecision d = gate.take({m->source.value(), m->epoch, m->incarnation, m->applied,
+                                             m->rejected_seq, m->rejected_reason, m->min_incarnation});
+    if (d.kind == bridge::AckDecision::kWatermark) {
+      if (d.rejected_seq != 0) u.rejected.emplace_back(d.rejected_seq, std::string{d.reason});
+      u.acked = d.watermark;
+    } else if (d.kind == bridge::AckDecision::kRefused) {
+      u.renew_above = std::max(u.renew_above.value_or(0), d.renew_above);
+    }
   });
   if (!drained) u.errors.push_back(fmt::format("acks: {}", drained.error().message));
 }
@@ -250,7 +282,8 @@ Result<LinkUpdate> AgentLink::poll(std::int64_t now_ms) {
   u.held = n.held;
   u.team = n.team;
   u.objects = n.objects;
-  u.epoch = n.highest_epoch;
+  u.epoch = n.gate.highest_term();
+  u.incarnation = n.gate.incarnation();
   return u;
 }
 

@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "cadre/bridge/outbox.hpp"
 #include "cadre/bridge_dds/agent_link.hpp"
 #include "cadre/reorg/dds/mapping.hpp"
 
@@ -102,22 +103,48 @@ Result<std::map<std::string, double>> parse_possesses(const std::string& text) {
 struct TestAgent::Impl {
   Config config;
   Output out;
+  std::unique_ptr<bridge::FileStateStore> store;
+  std::optional<bridge::Outbox> outbox;
   std::unique_ptr<bridge_dds::AgentLink> link;
   std::map<std::uint64_t, bridge_dds::HeldGoal> held;  // goal id -> what this agent pursues
   std::uint64_t highest_epoch = 0;
-  std::uint64_t next_seq = 1;
-  struct Pending {
-    wire::EventMessage event;
-    std::int64_t sent_ms = 0;
-  };
-  std::map<std::uint64_t, Pending> unacked;
 
-  Result<void> send(wire::EventBody body, std::int64_t now_ms) {
-    wire::EventMessage m{wire::SenderId{link->source()}, next_seq, std::move(body)};
-    if (auto ok = link->send(m); !ok) return ok;
-    unacked.emplace(next_seq, Pending{std::move(m), now_ms});
-    ++next_seq;
+  static bridge::TimePoint at(std::int64_t now_ms) {
+    using std::chrono::duration_cast;
+    return bridge::TimePoint{duration_cast<bridge::Clock::duration>(std::chrono::milliseconds{now_ms})};
+  }
+
+  // What the outbox says is due (new ones, and resends every resend_ms).
+  Result<void> send_due(std::int64_t now_ms) {
+    for (const bridge::Outgoing& o : outbox->due(at(now_ms))) {
+      wire::EventBody body = std::visit([](const auto& b) -> wire::EventBody { return b; }, o.body);
+      wire::EventMessage m{wire::SenderId{o.sender}, o.seq, std::move(body), o.incarnation};
+      if (auto ok = link->send(m); !ok) return ok;
+    }
     return {};
+  }
+
+  Result<void> send(bridge::OutboxBody body, std::int64_t now_ms) {
+    auto seq = outbox->enqueue(std::move(body), at(now_ms));
+    if (!seq) return std::unexpected(seq.error());
+    return send_due(now_ms);
+  }
+
+  void take_acks(const bridge_dds::LinkUpdate& u) {
+    if (u.acked) {
+      auto ok = outbox->acknowledge({u.incarnation, *u.acked, 0});
+      if (!ok) out("error outbox: " + ok.error().message);
+      (void)link->forget_through(*u.acked);  // nobody needs them any more
+    }
+    if (u.renew_above) {
+      auto r = outbox->acknowledge({outbox->incarnation(), 0, *u.renew_above});
+      if (!r) {
+        out("error outbox: " + r.error().message);
+      } else if (r->renewal) {
+        if (auto ok = link->set_incarnation(r->renewal->to); !ok) out("error " + ok.error().message);
+        out(fmt::format("incarnation {} renumbered {}", r->renewal->to, r->renewal->renumbered));
+      }
+    }
   }
 
   // Prints what changed, never two epochs at once: `epoch N` first, then what the newer
@@ -140,13 +167,7 @@ struct TestAgent::Impl {
     }
     held = u.held;
     for (const auto& [seq, reason] : u.rejected) out(fmt::format("rejected {} {}", seq, reason));
-    if (u.acked) {
-      out(fmt::format("acked {}", *u.acked));
-      for (auto it = unacked.begin(); it != unacked.end() && it->first <= *u.acked;) {
-        (void)link->forget(it->first);  // nobody needs it any more
-        it = unacked.erase(it);
-      }
-    }
+    if (u.acked) out(fmt::format("acked {}", *u.acked));
   }
 };
 
@@ -157,10 +178,21 @@ Result<std::unique_ptr<TestAgent>> TestAgent::create(const Config& config, Outpu
   if (config.agent_id.empty()) return fail(ErrorCode::kInvalidInput, "agent id: must not be empty");
   if (config.types.empty()) return fail(ErrorCode::kInvalidInput, "types: at least one agent type");
   if (config.lease_ms < 10) return fail(ErrorCode::kInvalidInput, "lease: {} ms is below 10 ms", config.lease_ms);
+  if (config.resend_ms < 1) return fail(ErrorCode::kInvalidInput, "resend: {} ms is below 1 ms", config.resend_ms);
+  if (auto ok = bridge::prepare_state_dir(config.state_dir); !ok) return std::unexpected(ok.error());
   auto impl = std::make_unique<Impl>();
   impl->config = config;
   impl->out = std::move(out);
-  auto link = bridge_dds::AgentLink::create({config.agent_id, config.types, config.lease_ms, config.domain_id});
+  const std::string state_file = bridge::state_path(config.state_dir, config.agent_id + ".outbox.json");
+  impl->store = std::make_unique<bridge::FileStateStore>(state_file);
+  if (auto ok = impl->store->lock(); !ok) return std::unexpected(ok.error());
+  const std::string source = bridge_dds::AgentLink::source_for(config.agent_id);
+  const bridge::OutboxOptions options{.resend_after = std::chrono::milliseconds{config.resend_ms}};
+  auto box = bridge::Outbox::open(source, *impl->store, options);
+  if (!box) return fail(box.error().code, "outbox {}: {}", state_file, box.error().message);
+  impl->outbox.emplace(std::move(*box));
+  auto link = bridge_dds::AgentLink::create(
+      {config.agent_id, config.types, config.lease_ms, config.domain_id, impl->outbox->incarnation()});
   if (!link) return std::unexpected(link.error());
   impl->link = std::move(*link);
   const auto now = std::chrono::duration_cast<std::chrono::milliseconds>(
@@ -208,12 +240,10 @@ Result<void> TestAgent::poll(std::int64_t now_ms) {
   auto u = n.link->poll(now_ms);
   if (!u) return std::unexpected(u.error());
   n.report(*u);
-  for (auto& [seq, pending] : n.unacked) {
-    if (now_ms - pending.sent_ms < n.config.resend_ms) continue;
-    if (auto ok = n.link->send(pending.event); !ok) return ok;
-    pending.sent_ms = now_ms;
-  }
-  return {};
+  n.take_acks(*u);
+  return n.send_due(now_ms);
 }
+
+std::uint64_t TestAgent::incarnation() const { return impl_->outbox->incarnation(); }
 
 }  // namespace cadre::test_agent

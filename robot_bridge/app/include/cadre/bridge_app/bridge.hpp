@@ -4,7 +4,8 @@
 //
 //   BridgeOptions o{.robot_config = "config/robots/patroller.yaml", .org = "config/organizations/ied.yaml"};
 //   o.agent_id = "patroller-1"; o.base = "127.0.0.1:8101"; o.camera = "sim:/tmp/cadre-sim/patroller-1.camera";
-//   auto bridge = Bridge::create(o);                  // bad config: an error, nothing started
+//   o.state_dir = "/var/lib/cadre";                   // the outbox lives here (the default)
+//   auto bridge = Bridge::create(o);                  // bad config or state dir: an error, nothing started
 //   (*bridge)->run(stop);                             // until `stop`; SIGTERM sets it
 //
 // One loop, every tick_ms (default 20 ms): step the base driver (pose from odometry, offset by the
@@ -19,7 +20,15 @@
 // (cadre-sim's frame socket), "/dev/videoN" or a video file; "none" leaves a device out (its
 // capability is then 0). Command-line values override the robot config's devices. A CAN bus or
 // camera that cannot be opened is retried every 2 s (logged once); the base driver reconnects
-// by itself. Thread-safety: one thread.
+// by itself.
+// State: the outbox (incarnation, sequence numbers, unacknowledged events; cadre/bridge/outbox.hpp)
+// is the file state_file, else the robot config's state_file (unless agent_id overrides the
+// config's id: that file is the config's robot's), else "<id>.outbox.json", each taken under
+// state_dir when relative. Its folder is created if missing and must be writable
+// (else create() fails, kIo), and the file is locked for the process's life (a second bridge of
+// the same id on it: kConflict). When the service refuses the outbox's incarnation, the outbox
+// starts a new one (logged) and the link follows it.
+// Thread-safety: one thread.
 #pragma once
 
 #include <atomic>
@@ -41,7 +50,8 @@ struct BridgeOptions {
   std::optional<std::string> can;
   std::optional<std::string> camera;
   double start_x = 0.0, start_y = 0.0, start_theta = 0.0;  // where odometry's origin is in the world
-  std::string state_file;             // outbox state; default: the config's, else /tmp/cadre-<id>.outbox.json
+  std::string state_dir = "/var/lib/cadre";  // bridge::kDefaultStateDir: survives a reboot
+  std::string state_file;             // outbox state; default: see above (relative: under state_dir)
   std::uint32_t domain_id = 0;
   std::int64_t lease_ms = 500;
   std::int64_t tick_ms = 20;

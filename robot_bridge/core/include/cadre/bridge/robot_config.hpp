@@ -141,7 +141,7 @@ struct RobotConfig {
   std::optional<DefuserParams> defuser;
   std::optional<AreaDividerParams> area_divider;
   std::optional<SafeZone> safe_zone;
-  std::string state_file;            // the outbox's sequence state; empty: "<id>.outbox.json" beside the app
+  std::string state_file;            // the outbox state; relative: under --state-dir; empty: "<id>.outbox.json" there
   std::string file;                  // where it was loaded from
 
   // The rate of a role this robot plays; nullopt for a role it has no behaviour for.
