@@ -1,8 +1,5 @@
 // cadre-console: the operator's terminal (operator_console/README.md). Parses flags, then runs
 // interactively (readline, live view) or the commands of --exec / --script.
-#include <unistd.h>
-
-#include <chrono>
 #include <fstream>
 #include <sstream>
 
@@ -10,12 +7,14 @@
 #include <fmt/format.h>
 
 #include "cadre/console/command.hpp"
+#include "cadre/console/identity.hpp"
 #include "session.hpp"
 
 int main(int argc, char** argv) {
   using namespace cadre::console::app;
   Options o;
   std::string id = "laptop";
+  std::string console_id;
   std::string exec;
   std::string script;
   bool agent = false;
@@ -28,8 +27,10 @@ int main(int argc, char** argv) {
                "Exit codes: 0 every command done; 1 a command was rejected by the service (reason printed);\n"
                "2 bad flags or a bad command (syntax, unknown object/agent/goal, no pending request): nothing\n"
                "sent; 3 no primary reachable, or no ack / wait condition within --wait-ms; 4 DDS failure."};
-  app.add_option("--id", id, "the console's agent id (its commands go out as console/<id>/<session>)")
-      ->capture_default_str();
+  app.add_option("--id", id, "the console's agent id")->capture_default_str();
+  app.add_option("--console-id", console_id,
+                 "the sender id of its commands, stable across runs (each run is a new incarnation); one\n"
+                 "running console each. Default: console/<user>@<host>, or .../2, .../3 while that one runs");
   app.add_option("--domain", o.node.domain_id, "DDS domain id (the Cyclone config comes from CYCLONEDDS_URI)")
       ->capture_default_str()->check(CLI::Range(0u, 232u));
   app.add_option("--exec", exec, "run these commands (separated by ';') and exit");
@@ -64,8 +65,18 @@ int main(int argc, char** argv) {
   const bool batch = !exec.empty() || !script.empty();
   o.node.agent_id = (no_agent || (batch && !agent)) ? "" : id;
   o.node.divide = !no_divide;
-  const auto session = std::chrono::steady_clock::now().time_since_epoch().count();
-  o.node.console_id = fmt::format("console/{}/{:x}-{:x}", id, ::getpid(), session & 0xffffffffff);
+  // Held (an flock) until the process ends: no other console on this host sends under this id.
+  const bool exact = !console_id.empty();
+  auto sender = cadre::console::ConsoleId::acquire(
+      cadre::console::console_lock_dir(),
+      exact ? console_id : cadre::console::default_console_id(cadre::console::current_user(),
+                                                              cadre::console::current_host()),
+      exact);
+  if (!sender) {
+    fmt::print(stderr, "cadre-console: {}\n", sender.error().message);
+    return kExitBadInput;
+  }
+  o.node.console_id = sender->id();  // the incarnation: the UTC ms now (ConsoleNode::create)
   if (!batch) return run_interactive(o);
   std::vector<std::string> lines;
   if (!exec.empty()) {

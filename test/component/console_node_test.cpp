@@ -3,13 +3,14 @@
 // console id) or of an older term do not complete a command; a refusal (min_incarnation) starts a
 // new incarnation, renumbers the queued commands from 1 and resends them; their outcomes keep the
 // numbers submit() gave. Samples are delivered (acknowledged by the node's reader) before a poll.
+#include "cadre/console/dds/console_node.hpp"
+
 #include <chrono>
 #include <optional>
 #include <thread>
 
 #include <gtest/gtest.h>
 
-#include "cadre/console/dds/console_node.hpp"
 #include "cadre/dds/entity.hpp"
 #include "cadre/dds/profiles.hpp"
 #include "cadre/dds/reader.hpp"
@@ -45,7 +46,8 @@ Outgoing reorganize(std::string note) {
 }
 
 std::int64_t now_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
 
@@ -65,10 +67,10 @@ class ConsoleNodeTest : public ::testing::Test {
     auto pp = cd::Participant::create(domain_);
     ASSERT_TRUE(pp.has_value());
     pp_.emplace(std::move(*pp));
-    acks_topic_.emplace(*cd::Topic<cadre_Ack>::create(*pp_, cd::kAcksTopic, cadre_Ack_desc, cd::profiles::owned_topic()));
-    commands_topic_.emplace(*cd::Topic<cadre_OperatorCommand>::create(*pp_, cd::kCommandsTopic,
-                                                                     cadre_OperatorCommand_desc,
-                                                                     cd::profiles::queue_topic()));
+    acks_topic_.emplace(
+        *cd::Topic<cadre_Ack>::create(*pp_, cd::kAcksTopic, cadre_Ack_desc, cd::profiles::owned_topic()));
+    commands_topic_.emplace(*cd::Topic<cadre_OperatorCommand>::create(
+        *pp_, cd::kCommandsTopic, cadre_OperatorCommand_desc, cd::profiles::queue_topic()));
     acks_.emplace(*cd::Writer<cadre_Ack>::create(*pp_, *acks_topic_, cd::profiles::replica_writer("r1", 5)));
     commands_.emplace(*cd::Reader<cadre_OperatorCommand>::create(*pp_, *commands_topic_));
     const auto deadline = std::chrono::steady_clock::now() + kTimeout;
@@ -139,19 +141,19 @@ TEST_F(ConsoleNodeTest, ARefusalRenumbersTheQueuedCommandsUnderANewIncarnation) 
   ASSERT_EQ(c->seq, 1u);
 
   wire::AckMessage refusal = ack(5, kInc, 0);
-  refusal.min_incarnation = kInc + 1000;  // forgotten: the service's expiry floor
-  refusal.rejected_seq = 1;
+  constexpr std::uint64_t kFloor = 4'000'000'000'000;  // the service's expiry floor (2096: above the clock)
+  refusal.min_incarnation = kFloor;
   refusal.rejected_reason = "the sender is not known";
   deliver(refusal);
-  EXPECT_EQ(node_->incarnation(), kInc + 1001) << "above the floor (the test's incarnation is in the past)";
+  EXPECT_EQ(node_->incarnation(), kFloor + 1) << "above the floor, which is above the clock";
   EXPECT_FALSE(node_->outcome(first)) << "a refused command is neither applied nor rejected";
   c = next_command();  // sent again at once, under the new incarnation
   ASSERT_TRUE(c.has_value());
-  EXPECT_EQ(c->incarnation, kInc + 1001);
+  EXPECT_EQ(c->incarnation, kFloor + 1);
   EXPECT_EQ(c->seq, 1u);
   EXPECT_EQ(c->note, "first");
 
-  deliver(ack(5, kInc + 1001, 1));
+  deliver(ack(5, kFloor + 1, 1));
   auto o = node_->outcome(first);
   ASSERT_TRUE(o.has_value());
   EXPECT_FALSE(o->rejected);
@@ -160,7 +162,7 @@ TEST_F(ConsoleNodeTest, ARefusalRenumbersTheQueuedCommandsUnderANewIncarnation) 
   ASSERT_TRUE(c.has_value());
   EXPECT_EQ(c->seq, 2u);
   EXPECT_EQ(c->note, "second");
-  wire::AckMessage rejected = ack(5, kInc + 1001, 2);
+  wire::AckMessage rejected = ack(5, kFloor + 1, 2);
   rejected.rejected_seq = 2;
   rejected.rejected_reason = "no such goal";
   deliver(rejected);

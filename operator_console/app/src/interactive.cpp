@@ -45,8 +45,9 @@ class Interactive {
       rl_callback_handler_install(prompt_.c_str(), &Interactive::on_line);
       live_ = true;
     }
-    say(fmt::format("cadre-console {}: 'help' lists the commands; 'live off' stops the live view.",
-                    node_.console_id()));
+    say(fmt::format(
+        "cadre-console {} (incarnation {}): 'help' lists the commands; 'live off' stops the live view.",
+        node_.console_id(), node_.incarnation()));
     std::string plain;  // non-tty input buffer
     std::uint64_t drawn = ~0ull;
     std::int64_t last_draw = 0;

@@ -70,6 +70,7 @@ std::string_view to_string(EventKind k) {
     case EventKind::kNoPrimary: return "no primary";
     case EventKind::kAcked: return "acked";
     case EventKind::kRejected: return "rejected";
+    case EventKind::kIncarnation: return "incarnation";
   }
   return "goal";
 }

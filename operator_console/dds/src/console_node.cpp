@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "cadre/bridge/sender.hpp"
 #include "cadre/dds/entity.hpp"
 #include "cadre/dds/liveliness.hpp"
 #include "cadre/dds/profiles.hpp"
@@ -92,17 +93,19 @@ struct ConsoleNode::Impl {
   std::uint64_t heartbeat = 0;
   std::int64_t last_assert_ms = -1'000'000;
   std::int64_t last_state_ms = -1'000'000;
-  std::uint64_t ack_epoch = 0;
-  std::uint64_t acked = 0;
+  bridge::AckGate gate{"", 0};  // this console id and incarnation, the highest ack term
 
   struct Queued {
-    std::uint64_t seq = 0;
+    std::uint64_t id = 0;   // submit()'s number, never renumbered
+    std::uint64_t seq = 0;  // on the wire, in gate.incarnation()
     Outgoing out;
     std::optional<cd::OwnedSample<cadre_OperatorCommand>> sample;  // once sent
     std::int64_t sent_ms = 0;
   };
   std::deque<Queued> queue;  // front: in flight once sent
+  std::uint64_t next_id = 1;
   std::uint64_t next_seq = 1;
+  void push(Outgoing out) { queue.push_back(Queued{next_id++, next_seq++, std::move(out), std::nullopt, 0}); }
   std::map<std::uint64_t, Outcome> outcomes;
   std::set<std::uint64_t> divided;  // DivideArea goals this console has divided
 
@@ -218,14 +221,18 @@ struct ConsoleNode::Impl {
     (void)acks_reader->for_each_taken([&](auto s) {
       if (!s.valid()) return;
       auto m = wire::from_wire(s.data());
-      if (!m || m->source.value() != config.console_id) return;
-      if (m->epoch < ack_epoch) return;
-      ack_epoch = m->epoch;
-      if (m->applied <= acked) return;
-      acked = m->applied;
-      while (!queue.empty() && queue.front().sample && queue.front().seq <= acked) {
+      if (!m) return;
+      const bridge::AckDecision d = gate.take({m->source.value(), m->epoch, m->incarnation, m->applied,
+                                               m->rejected_seq, m->rejected_reason, m->min_incarnation});
+      if (d.kind == bridge::AckDecision::kRefused) {
+        renew(d.renew_above, now_ms);
+        return;
+      }
+      if (d.kind != bridge::AckDecision::kWatermark) return;
+      while (!queue.empty() && queue.front().sample && queue.front().seq <= d.watermark) {
         Queued& q = queue.front();
-        Outcome o{q.seq, q.out.note, m->rejected_seq == q.seq, m->rejected_seq == q.seq ? m->rejected_reason : ""};
+        const bool rejected = d.rejected_seq == q.seq;
+        Outcome o{q.id, q.out.note, rejected, rejected ? std::string{d.reason} : ""};
         (void)command_writer->unregister(**q.sample);
         if (o.rejected) {
           model->note(EventKind::kRejected, fmt::format("rejected #{} '{}': {}", o.seq, o.note, o.reason), now_ms);
@@ -236,6 +243,25 @@ struct ConsoleNode::Impl {
         queue.pop_front();
       }
     });
+  }
+
+  // The service refused this incarnation (it forgot this console id, or another run of it is
+  // newer): nothing queued was applied; a new incarnation, every queued command renumbered from 1
+  // in order, the one in flight sent again at once under its new number.
+  void renew(std::uint64_t above, std::int64_t now_ms) {
+    const std::uint64_t old = gate.incarnation();
+    gate.renew(bridge::next_incarnation(bridge::utc_ms_now(), above));
+    next_seq = 1;
+    for (Queued& q : queue) {
+      if (q.sample) (void)command_writer->unregister(**q.sample);
+      q.sample.reset();
+      q.seq = next_seq++;
+    }
+    model->note(EventKind::kIncarnation,
+                fmt::format("the service refused incarnation {} (start above {}): now incarnation {}, {} "
+                            "commands renumbered from 1",
+                            old, above, gate.incarnation(), queue.size()),
+                now_ms);
   }
 
   // The console's agent as AreaDivider: divide each newly assigned DivideArea goal once.
@@ -263,13 +289,13 @@ struct ConsoleNode::Impl {
         o.input = reorg::AppEvent{reorg::EventClassId{"patrol"}, {{"area_id", sub.id}, {"area", sub.area}},
                                   reorg::GoalId{g}};
         o.note = fmt::format("patrol {} (dividing #{})", sub.id, g);
-        queue.push_back(Queued{next_seq++, std::move(o), std::nullopt, 0});
+        push(std::move(o));
       }
       Outgoing done;
       done.kind = OutKind::kAchieved;
       done.input = reorg::GoalAchieved{reorg::GoalId{g}};
       done.note = fmt::format("achieved #{} DivideArea ({} subareas)", g, parts);
-      queue.push_back(Queued{next_seq++, std::move(done), std::nullopt, 0});
+      push(std::move(done));
     }
   }
 
@@ -280,6 +306,7 @@ struct ConsoleNode::Impl {
       wire::CommandMessage m;
       m.console = wire::SenderId{config.console_id};
       m.seq = q.seq;
+      m.incarnation = gate.incarnation();
       m.kind = to_wire_kind(q.out.kind);
       m.input = q.out.input;
       if (q.out.identification) {
@@ -328,6 +355,8 @@ Result<std::unique_ptr<ConsoleNode>> ConsoleNode::create(const NodeConfig& confi
   if (config.lease_ms < 10) return fail(ErrorCode::kInvalidInput, "lease: {} ms is below 10 ms", config.lease_ms);
   auto impl = std::make_unique<Impl>();
   impl->config = config;
+  if (impl->config.incarnation == 0) impl->config.incarnation = bridge::next_incarnation(bridge::utc_ms_now());
+  impl->gate = bridge::AckGate{config.console_id, impl->config.incarnation};
   impl->model = &model;
 
   cd::ParticipantOptions po;
@@ -411,9 +440,9 @@ Result<void> ConsoleNode::poll(std::int64_t now_ms) {
 }
 
 std::uint64_t ConsoleNode::submit(Outgoing out) {
-  const std::uint64_t seq = impl_->next_seq++;
-  impl_->queue.push_back(Impl::Queued{seq, std::move(out), std::nullopt, 0});
-  return seq;
+  const std::uint64_t id = impl_->next_id;
+  impl_->push(std::move(out));
+  return id;
 }
 
 std::optional<Outcome> ConsoleNode::outcome(std::uint64_t seq) const {
@@ -432,11 +461,12 @@ std::vector<Outcome> ConsoleNode::take_outcomes() {
 std::vector<std::string> ConsoleNode::in_flight() const {
   std::vector<std::string> out;
   for (const auto& q : impl_->queue) {
-    out.push_back(fmt::format("#{} '{}' ({})", q.seq, q.out.note, q.sample ? "sent, awaiting ack" : "queued"));
+    out.push_back(fmt::format("#{} '{}' ({})", q.id, q.out.note, q.sample ? "sent, awaiting ack" : "queued"));
   }
   return out;
 }
 
 const std::string& ConsoleNode::console_id() const { return impl_->config.console_id; }
+std::uint64_t ConsoleNode::incarnation() const { return impl_->gate.incarnation(); }
 
 }  // namespace cadre::console::dds

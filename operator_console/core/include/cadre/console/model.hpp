@@ -106,7 +106,8 @@ struct IdentificationRequest {
 
 enum class EventKind {
   kAgentJoined, kAgentLost, kAgentBack, kReorganized, kObjectFound, kIdentificationRequested,
-  kGoal, kPrimary, kNoPrimary, kAcked, kRejected
+  kGoal, kPrimary, kNoPrimary, kAcked, kRejected,
+  kIncarnation  // the service refused the console's incarnation; a new one, commands renumbered
 };
 [[nodiscard]] std::string_view to_string(EventKind k);
 

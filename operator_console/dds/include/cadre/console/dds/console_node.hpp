@@ -4,16 +4,27 @@
 // resend interval until an Ack covers it (then unregistered), like the test agent's events.
 //
 //   Model model{"laptop", now_ms()};
-//   auto node = ConsoleNode::create(NodeConfig{.console_id = "console/laptop/1a2b", .agent_id = "laptop"}, model);
-//   std::uint64_t seq = (*node)->submit(*plan(model, cmd, "monitor rect 0 0 9 9"));
-//   while (!(*node)->outcome(seq)) { (void)(*node)->poll(now_ms()); sleep(20ms); }
+//   auto id = ConsoleId::acquire(console_lock_dir(), default_console_id(user, host), false);  // identity.hpp
+//   auto node = ConsoleNode::create(NodeConfig{.console_id = id->id(), .agent_id = "laptop"}, model);
+//   std::uint64_t n = (*node)->submit(*plan(model, cmd, "monitor rect 0 0 9 9"));
+//   while (!(*node)->outcome(n)) { (void)(*node)->poll(now_ms()); sleep(20ms); }
+//
+// Exactly once (cadre/bridge/sender.hpp, the rules every sender shares): the console id is
+// stable across runs and each run is a new incarnation (NodeConfig::incarnation, by default the
+// UTC ms at create()), numbering its commands 1, 2, 3, ... Acks count only for this console id and
+// incarnation, and only of the highest term seen. An ack that refuses the incarnation
+// (min_incarnation) starts a new one above it: the commands not yet acknowledged (not applied)
+// are renumbered from 1 in order and sent again, and the model notes it (EventKind::kIncarnation).
+// submit() returns a number of this run that never changes (outcome(), in_flight() and the notes
+// use it); it is the wire seq until a renewal renumbers the wire seqs.
 //
 // Why one command in flight: an Ack carries the watermark and only the *last* rejected seq;
 // with several commands in flight a rejection could be hidden by a later one. Commands
 // submitted meanwhile wait in order (shown by in_flight()); nothing is queued while no primary
 // is reachable unless the caller submits anyway (the app refuses instead, see its README).
 //
-// Epochs: goals, assignments and acks older than the highest epoch seen are ignored (Model).
+// Epochs: goals and assignments older than the highest epoch seen are ignored (Model), acks
+// older than the highest ack term (the AckGate).
 // Area division: when the console's agent is assigned a DivideArea goal (it announces
 // AreaDivisionAlgorithm only when NodeConfig::divide), it splits the goal's area into strips
 // (divide_parts, or one per live agent that can patrol), raises one `patrol` per strip and then
@@ -34,7 +45,8 @@
 namespace cadre::console::dds {
 
 struct NodeConfig {
-  std::string console_id;  // the sender of commands: unique per console process
+  std::string console_id;  // the sender of commands: stable, one running console each (ConsoleId)
+  std::uint64_t incarnation = 0;  // this run's; 0: bridge::next_incarnation(UTC ms now) at create()
   std::string agent_id;    // the console's agent; "" announces none (an observer)
   std::vector<std::string> agent_types{"Laptop"};
   bool divide = true;            // announce AreaDivisionAlgorithm and divide assigned areas
@@ -45,7 +57,7 @@ struct NodeConfig {
 };
 
 struct Outcome {
-  std::uint64_t seq = 0;
+  std::uint64_t seq = 0;  // submit()'s number
   std::string note;
   bool rejected = false;
   std::string reason;
@@ -61,7 +73,7 @@ class ConsoleNode {
   // Takes every sample into the model (then Model::settle), asserts liveliness, writes the
   // agent state every lease/2, sends the next queued command, resends the one in flight.
   [[nodiscard]] Result<void> poll(std::int64_t now_ms);
-  // Queues a command; its sequence number.
+  // Queues a command; its number in this run (see above).
   std::uint64_t submit(Outgoing out);
   // Once acknowledged: applied or rejected. Kept until taken by take_outcomes().
   [[nodiscard]] std::optional<Outcome> outcome(std::uint64_t seq) const;
@@ -69,6 +81,7 @@ class ConsoleNode {
   // "#seq note (sent|queued)" for every command not yet acknowledged.
   [[nodiscard]] std::vector<std::string> in_flight() const;
   [[nodiscard]] const std::string& console_id() const;
+  [[nodiscard]] std::uint64_t incarnation() const;
 
   struct Impl;
 
