@@ -483,6 +483,13 @@ TEST(WireMappingRejects, AnOversizedNote) {
   expect_rejected(from_wire(*to_wire(c)), ErrorCode::kTooLarge, "note is 1025 bytes long (limit 1024)");
 }
 
+TEST(WireMapping, ARefusalAckNamesASeqBeyondTheWatermark) {
+  const AckMessage m{SenderId{"r1"}, 0, 4, ReplicaId{"a"}, 5, "forgotten: start above 2000", 100, 2000};
+  auto back = from_wire(*to_wire(m));
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(*back, m);
+}
+
 TEST(WireMappingRejects, AnAckRejectingBeyondItsWatermark) {
   auto s = to_wire(AckMessage{SenderId{"r1"}, 4, 1, ReplicaId{"a"}, 5, "?"});
   expect_rejected(from_wire(*s), ErrorCode::kInvalidInput, "rejected_seq 5 is beyond the watermark 4");

@@ -757,7 +757,10 @@ Result<AckMessage> from_wire(const cadre_Ack& w) {
   const std::string head = fmt::format("ack for '{}'", key_text(view(w.source_id)));
   CADRE_WIRE_GET(source, id_field(w.source_id, "source_id"), head);
   CADRE_WIRE_GET(replica, id_field(w.replica_id, "replica_id"), head);
-  if (w.rejected_seq > w.applied) {
+  // A refusal (min_incarnation set: the sender's input was not applied, it must start a new
+  // incarnation) names a seq beyond the watermark of the incarnation the service holds; a
+  // rejection never does.
+  if (w.rejected_seq > w.applied && w.min_incarnation == 0) {
     return fail(ErrorCode::kInvalidInput, "{}: rejected_seq {} is beyond the watermark {}", head, w.rejected_seq,
                 w.applied);
   }
@@ -787,7 +790,7 @@ Result<ReplicaStatusMessage> from_wire(const cadre_ReplicaStatus& w) {
   const std::string head = fmt::format("replica status '{}'", key_text(view(w.replica_id)));
   CADRE_WIRE_GET(replica, id_field(w.replica_id, "replica_id"), head);
   CADRE_WIRE_GET(primary, bool_field(w.primary, "primary"), head);
-  ReplicaStatusMessage m{ReplicaId{replica}, w.epoch, primary, w.last_index, w.applied_digest, w.state_digest};
+  ReplicaStatusMessage m{ReplicaId{replica}, w.epoch, primary, w.last_index, w.applied_digest, w.state_digest, {}, 0, {}};
   if (!view(w.leader_id).empty()) {
     CADRE_WIRE_GET(leader, id_field(w.leader_id, "leader_id"), head);
     m.leader = ReplicaId{leader};
