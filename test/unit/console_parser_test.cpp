@@ -93,6 +93,18 @@ TEST(ConsoleParser, ModelManipulationCommands) {
   EXPECT_FALSE(std::get<ReorganizeCmd>(ok("reorganize partial")).full);
 }
 
+TEST(ConsoleParser, ReplicaChangesTheServicesRaftCluster) {
+  auto add = std::get<ReplicaCmd>(ok("replica add r4"));
+  EXPECT_EQ(add.what, ReplicaCmd::What::kAdd);
+  EXPECT_EQ(add.replica, "r4");
+  EXPECT_EQ(std::get<ReplicaCmd>(ok("replica promote r4")).what, ReplicaCmd::What::kPromote);
+  EXPECT_EQ(std::get<ReplicaCmd>(ok("replica remove r2")).what, ReplicaCmd::What::kRemove);
+  EXPECT_TRUE(is_sent(ok("replica add r4")));
+  EXPECT_NE(err("replica join r4").find("is not add, promote or remove"), std::string::npos) << err("replica join r4");
+  EXPECT_FALSE(err("replica add").empty());
+  EXPECT_NE(err("replica add " + std::string(65, 'r')).find("at most 64"), std::string::npos);
+}
+
 TEST(ConsoleParser, UnknownCommandListsTheKnownOnes) {
   const std::string e = err("launch missiles");
   EXPECT_EQ(e.rfind("unknown command 'launch'; expected one of: achieved, agents, allow,", 0), 0u) << e;

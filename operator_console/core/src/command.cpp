@@ -40,6 +40,8 @@ constexpr Usage kUsages[] = {
     {"achieved", "achieved GOAL", "report a goal achieved"},
     {"failed", "failed GOAL", "report a goal failed"},
     {"reorganize", "reorganize [full|partial]", "reorganize now (default full)"},
+    {"replica", "replica add|promote|remove NAME",
+     "change the service's Raft cluster: add a replica started with --join (as a spare), promote it to voter, or remove one"},
     {"wait", "wait CLASS [COUNT]", "wait until COUNT (default 1) goals of CLASS are active (bounded by --wait-ms)"},
     {"sleep", "sleep MS", "pause, following the team (at most 600000 ms)"},
     {"live", "live on|off", "redraw the live view on every change, or not"},
@@ -265,6 +267,24 @@ Result<Command> parse_command(std::string_view line) {
     if (w[1] == "partial") return ReorganizeCmd{false};
     return bad(verb, "mode '" + shown(w[1]) + "' is neither full nor partial");
   }
+  if (verb == "replica") {
+    if (auto ok = arity(2); !ok) return std::unexpected(ok.error());
+    ReplicaCmd r;
+    if (w[1] == "add") {
+      r.what = ReplicaCmd::What::kAdd;
+    } else if (w[1] == "promote") {
+      r.what = ReplicaCmd::What::kPromote;
+    } else if (w[1] == "remove") {
+      r.what = ReplicaCmd::What::kRemove;
+    } else {
+      return bad(verb, "'" + shown(w[1]) + "' is not add, promote or remove");
+    }
+    auto name = id_arg(verb, "replica", w[2]);
+    if (!name) return std::unexpected(name.error());
+    if (name->size() > 64) return bad(verb, "a replica name has at most 64 characters");
+    r.replica = std::move(*name);
+    return r;
+  }
   if (verb == "wait") {
     if (args < 1 || args > 2) return bad(verb, args < 1 ? "too few arguments" : "too many arguments");
     auto cls = id_arg(verb, "goal class", w[1]);
@@ -351,7 +371,8 @@ bool is_sent(const Command& c) {
          std::holds_alternative<ReadmitCmd>(c) || std::holds_alternative<PinCmd>(c) ||
          std::holds_alternative<UnpinCmd>(c) || std::holds_alternative<ForbidCmd>(c) ||
          std::holds_alternative<AllowCmd>(c) || std::holds_alternative<AchievedCmd>(c) ||
-         std::holds_alternative<FailedCmd>(c) || std::holds_alternative<ReorganizeCmd>(c);
+         std::holds_alternative<FailedCmd>(c) || std::holds_alternative<ReorganizeCmd>(c) ||
+         std::holds_alternative<ReplicaCmd>(c);
 }
 
 }  // namespace cadre::console

@@ -469,6 +469,14 @@ Result<Outgoing> plan(const Model& model, const Command& command, const std::str
     out.input = reorg::Reorganize{r->full ? reorg::ReorgMode::kFull : reorg::ReorgMode::kPartial};
     return out;
   }
+  if (const auto* r = std::get_if<ReplicaCmd>(&command)) {
+    out.kind = r->what == ReplicaCmd::What::kAdd       ? OutKind::kAddReplica
+               : r->what == ReplicaCmd::What::kPromote ? OutKind::kPromoteReplica
+                                                        : OutKind::kRemoveReplica;
+    out.input = reorg::Reorganize{};
+    out.replica = r->replica;
+    return out;
+  }
   return fail(ErrorCode::kInvalidInput, "this command is not sent to the service");
 }
 

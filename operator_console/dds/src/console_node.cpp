@@ -37,6 +37,9 @@ wire::CommandKind to_wire_kind(OutKind k) {
     case OutKind::kForbid: return wire::CommandKind::kForbid;
     case OutKind::kAllow: return wire::CommandKind::kAllow;
     case OutKind::kReorganize: return wire::CommandKind::kReorganize;
+    case OutKind::kAddReplica: return wire::CommandKind::kAddReplica;
+    case OutKind::kPromoteReplica: return wire::CommandKind::kPromoteReplica;
+    case OutKind::kRemoveReplica: return wire::CommandKind::kRemoveReplica;
   }
   return wire::CommandKind::kReorganize;
 }
@@ -314,6 +317,7 @@ struct ConsoleNode::Impl {
                                                 to_wire_class(q.out.identification->second)};
       }
       m.note = truncated(q.out.note);
+      m.replica = q.out.replica;
       q.sample.emplace(wire::to_wire(m));
       q.sent_ms = now_ms;
       return command_writer->write(**q.sample);

@@ -48,6 +48,16 @@ void Replica::change_membership(Envelope request, Membership what, const std::st
   for (const Envelope& n : notes_) {
     if (n.source == request.source && n.seq == request.seq) return;  // made, its note not yet applied
   }
+  if (what == Membership::kRemove && replica == config_.consensus.name) {
+    // libraft refuses to remove the leader itself: hand leadership over first; the sender
+    // resends the request, and the next leader removes this replica.
+    if (auto ok = consensus_->transfer("", {}); ok) {
+      changing_ = true;
+      out.log.push_back(fmt::format("replica {}: remove asked of the leader itself: leadership handed over first",
+                                    replica));
+      return;
+    }
+  }
   const char* verb = what == Membership::kAdd ? "add" : what == Membership::kPromote ? "promote" : "remove";
   auto done = [this, term = led_term_, request, verb, replica](Result<std::uint64_t> r) {
     changing_ = false;
@@ -99,6 +109,7 @@ void Replica::follow_leadership(ReplicaOutput& out) {
     out.stepped_down = true;
     intake_.reset();
     notes_.clear();
+    changing_ = false;
     led_term_ = 0;
     ready_ = false;
     publish_all_pending_ = false;
@@ -111,6 +122,7 @@ void Replica::follow_leadership(ReplicaOutput& out) {
   in_flight_ = 0;
   observing_ = false;
   observation_seq_ = 0;
+  changing_ = false;
   intake_.reset();
   out.became_leader = true;
   out.log.push_back(fmt::format("replica {} is leader in term {} (log index {}, applied {})", config_.consensus.name,

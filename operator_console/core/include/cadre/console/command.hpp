@@ -46,6 +46,11 @@ struct AllowCmd { std::string role; std::string agent; };
 struct AchievedCmd { std::uint64_t goal = 0; };
 struct FailedCmd { std::uint64_t goal = 0; };
 struct ReorganizeCmd { bool full = true; };
+// A Raft membership change of the reorganization service (its leader makes it, one at a time).
+struct ReplicaCmd {
+  enum class What { kAdd, kPromote, kRemove } what = What::kAdd;
+  std::string replica;
+};
 struct WaitCmd { std::string goal_class; std::size_t count = 1; };
 struct SleepCmd { std::int64_t ms = 0; };
 struct LiveCmd { bool on = true; };
@@ -54,7 +59,7 @@ struct QuitCmd {};
 struct EmptyCmd {};  // a blank line or a comment (# ...)
 
 using Command = std::variant<EmptyCmd, MonitorCmd, IdentifyCmd, ShowCmd, PossessesCmd, DecommissionCmd, ReadmitCmd,
-                             PinCmd, UnpinCmd, ForbidCmd, AllowCmd, AchievedCmd, FailedCmd, ReorganizeCmd, WaitCmd,
+                             PinCmd, UnpinCmd, ForbidCmd, AllowCmd, AchievedCmd, FailedCmd, ReorganizeCmd, ReplicaCmd, WaitCmd,
                              SleepCmd, LiveCmd, HelpCmd, QuitCmd>;
 
 [[nodiscard]] Result<Command> parse_command(std::string_view line);

@@ -184,13 +184,15 @@ class Model {
 // (services/reorg/dds mapping.hpp), built here so the DDS side only copies it.
 enum class OutKind {
   kMonitor, kIdentify, kRaise, kAchieved, kFailed, kSetPossesses, kDecommission, kReadmit,
-  kPin, kUnpin, kForbid, kAllow, kReorganize
+  kPin, kUnpin, kForbid, kAllow, kReorganize,
+  kAddReplica, kPromoteReplica, kRemoveReplica  // `replica`; the input is unused
 };
 struct Outgoing {
   OutKind kind = OutKind::kReorganize;
   reorg::Input input = reorg::Reorganize{};
   std::optional<std::pair<std::string, ObjectClass>> identification;  // kIdentify
   std::string note;  // what the operator typed, or why the console sent it
+  std::string replica;  // kAddReplica, kPromoteReplica, kRemoveReplica
 };
 
 // Checks a sent command against what the console knows and builds what to send:
