@@ -1,14 +1,24 @@
-# System tier: several processes, kill -9, SIGSTOP, restarts. Label `system`.
+# System tier: several processes, kill -9, SIGSTOP, restarts, network namespaces. Label `system`.
 # Needs cadre-reorgd (services/reorg/app) and cadre-test-agent (robot_bridge/test_agent).
+
+# cadre-system-watch: a pure DDS reader of cadre/replicas and cadre/acks for the system tests
+# (one line per sample on stdout; system_watch.cpp has the format).
+add_executable(cadre-system-watch system_watch.cpp)
+target_link_libraries(cadre-system-watch PRIVATE cadre::reorg_dds cadre::dds cadre::idl fmt::fmt)
+cadre_apply_flags(cadre-system-watch)
+
+# One replica (reorgd_system_test.cpp), three replicas on loopback (reorgd_replication_test.cpp)
+# and in network namespaces (reorgd_partition_test.cpp; skipped without root).
 cadre_add_test(NAME reorgd_system_test
   SRCS reorgd_system_test.cpp reorgd_replication_test.cpp reorgd_partition_test.cpp
   DEPS cadre::testing cadre::reorg_core cadre::reorg_config cadre::reorg_journal fmt::fmt
   LABELS system
-  TIMEOUT 180)
+  TIMEOUT 240)
 target_compile_definitions(reorgd_system_test PRIVATE
   CADRE_REORGD="$<TARGET_FILE:cadre-reorgd>"
-  CADRE_TEST_AGENT="$<TARGET_FILE:cadre-test-agent>")
-add_dependencies(reorgd_system_test cadre-reorgd cadre-test-agent)
+  CADRE_TEST_AGENT="$<TARGET_FILE:cadre-test-agent>"
+  CADRE_SYSTEM_WATCH="$<TARGET_FILE:cadre-system-watch>")
+add_dependencies(reorgd_system_test cadre-reorgd cadre-test-agent cadre-system-watch)
 
 # The IED team in simulation: cadre-sim + cadre-bridge per robot + cadre-reorgd + a test agent.
 cadre_add_test(NAME team_sim_test

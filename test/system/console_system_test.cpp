@@ -142,7 +142,7 @@ class ConsoleSystemTest : public ReorgdSystemTest {
 const std::string kIdentifierCaps = "Communication=1,Movement=1,ExplosiveDeviceDetection=1";
 
 TEST_F(ConsoleSystemTest, AnOperatorMonitorsIdentifiesAndWatchesAReorganizationFromTheConsole) {
-  spawn_reorgd("reorgd");
+  ASSERT_TRUE(spawn_reorgd("reorgd").started());
   std::vector<Child*> patrollers;
   for (const char* id : {"p1", "p2", "p3"}) patrollers.push_back(&spawn_agent(id, "Patroller", kPatrollerCaps));
   Child& identifier = spawn_agent("identifier", "Identifier", kIdentifierCaps);
@@ -150,9 +150,11 @@ TEST_F(ConsoleSystemTest, AnOperatorMonitorsIdentifiesAndWatchesAReorganizationF
   PtyConsole& console = spawn_pty_console();
   ASSERT_TRUE(console.started());
 
-  // The live view shows the primary and the console's agent holding InteractWithUser.
-  ASSERT_TRUE(wait_all([&] { return console.shows("primary r1 epoch") && console.shows("UserInteraction"); }))
-      << "the console never showed the primary and its InteractWithUser assignment";
+  // The live view shows the primary, every agent (the console divides the area over the
+  // patrollers it sees) and the console's agent holding InteractWithUser.
+  ASSERT_TRUE(wait_all([&] {
+    return console.shows("primary r1 epoch") && console.shows("agents 5 alive / 5") && console.shows("UserInteraction");
+  })) << "the console never showed the primary, the five agents and its InteractWithUser assignment";
 
   // monitor: the console's agent divides the area into one strip per patroller; each patrols one.
   console.type("monitor rect 0 0 90 30");
@@ -216,7 +218,7 @@ TEST_F(ConsoleSystemTest, BatchExitCodesSayWhatHappened) {
   EXPECT_NE(bad.err.find("malformed polygon"), std::string::npos) << bad.err;
   EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
 
-  spawn_reorgd("reorgd");
+  ASSERT_TRUE(spawn_reorgd("reorgd").started());
   Child& p1 = spawn_agent("p1", "Patroller", kPatrollerCaps);
   ASSERT_TRUE(p1.started());
   Run agents = exec_console("agents");

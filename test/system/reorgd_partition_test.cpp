@@ -1,201 +1,223 @@
-// System tier: two cadre-reorgd replicas in two Linux network namespaces joined by a veth pair.
-// Namespace A holds r1 (strength 20), the laptop and patroller-a; namespace B holds r2 (strength
-// 10) and patroller-b. Cyclone DDS runs on the veth ends only (a config written per namespace:
-// no multicast, the two addresses as peers), so nothing leaves the pair.
-//  1. Linked: one primary; four PatrolArea goals spread over the two patrollers.
-//  2. Cut (`ip link set ... down` on A's end): each side has a primary of its own (B's replica
-//     takes over); each side's patroller ends up holding all four areas.
-//  3. Healed: one primary remains (the higher epoch; the other steps down and installs its
-//     snapshot), the agents follow it, every area is held exactly once, and after SIGTERM both
-//     journals recover to the same state.
-// Throughout, no agent holds assignments of two epochs at once (one_epoch_at_a_time).
+// System tier: the three Raft replicas r1, r2, r3, each in a Linux network namespace of its own
+// (NetLab, netns.hpp: one veth end and one private address per namespace, joined by a bridge in
+// a hub namespace of the test's; each namespace's Cyclone config names only its own interface
+// and the three addresses as peers, so nothing leaves them). Member i holds replica r(i+1), a
+// patroller and a cadre-system-watch; the laptop runs beside the replica that leads.
+//  - CutOffLeader...: the leader's link is cut while the laptop on its side keeps sending: the
+//    leader acknowledges nothing more, steps down, the other two elect a new leader and their
+//    patrollers follow its term; healed, the old leader follows the new term, every event the
+//    laptop sent is applied once, nothing it was acknowledged is lost (acks never go back; the
+//    three journals agree), and no agent held assignments of two terms.
+//  - OldJournalAndDownLink...: a follower restarted on an old copy of its journal with its link
+//    down (it hears nobody and times out again and again) does not take over once the link is
+//    back: the leader and its term stay (pre-vote), it catches up, terms never go backwards.
 // Needs root and `ip` (iproute2); skips itself with the reason where namespaces cannot be made.
-#include <fmt/format.h>
-
-#include <fstream>
-
-#include "cadre/reorg/codec.hpp"
-#include "cadre/reorg/config/loader.hpp"
-#include "cadre/reorg/journal.hpp"
-#include "cadre/reorg/journal/sqlite_journal.hpp"
-#include "system_support.hpp"
+#include "netns.hpp"
+#include "three_replicas.hpp"
 
 namespace {
 
 using namespace std::chrono_literals;
 using namespace cadre::system_test;
-namespace reorg = cadre::reorg;
 
-constexpr const char* kIp = "/usr/sbin/ip";
-
-int run(const std::string& cmd) { return std::system((cmd + " >/dev/null 2>&1").c_str()); }
-
-// Two namespaces and a veth pair, removed again by the destructor.
-class NamespacePair {
- public:
-  NamespacePair() {
-    const int tag = static_cast<int>(::getpid() % 10000);
-    a_ = fmt::format("cadre-a-{}", tag);
-    b_ = fmt::format("cadre-b-{}", tag);
-    va_ = fmt::format("cva{}", tag);
-    vb_ = fmt::format("cvb{}", tag);
-    const int net = 1 + tag % 250;
-    addr_a_ = fmt::format("10.231.{}.1", net);
-    addr_b_ = fmt::format("10.231.{}.2", net);
-  }
-  NamespacePair(const NamespacePair&) = delete;
-  NamespacePair& operator=(const NamespacePair&) = delete;
-  ~NamespacePair() {
-    (void)run(fmt::format("{} netns del {}", kIp, a_));
-    (void)run(fmt::format("{} netns del {}", kIp, b_));
-  }
-
-  // Empty on success, else why the namespaces could not be made.
-  std::string create() {
-    if (::geteuid() != 0) return "network namespaces need root";
-    if (::access(kIp, X_OK) != 0) return std::string{kIp} + " (iproute2) is missing";
-    const std::vector<std::string> steps{
-        fmt::format("{} netns add {}", kIp, a_),
-        fmt::format("{} netns add {}", kIp, b_),
-        fmt::format("{} link add {} type veth peer name {}", kIp, va_, vb_),
-        fmt::format("{} link set {} netns {}", kIp, va_, a_),
-        fmt::format("{} link set {} netns {}", kIp, vb_, b_),
-        fmt::format("{} -n {} addr add {}/24 dev {}", kIp, a_, addr_a_, va_),
-        fmt::format("{} -n {} addr add {}/24 dev {}", kIp, b_, addr_b_, vb_),
-        // Packets to a namespace's own address are delivered through its `lo`: up, but unused by
-        // Cyclone (the config names the veth end only).
-        fmt::format("{} -n {} link set lo up", kIp, a_),
-        fmt::format("{} -n {} link set lo up", kIp, b_),
-        fmt::format("{} -n {} link set {} up", kIp, a_, va_),
-        fmt::format("{} -n {} link set {} up", kIp, b_, vb_),
-    };
-    for (const auto& s : steps) {
-      if (run(s) != 0) return "could not make the namespaces: `" + s + "` failed";
-    }
+class PartitionTest : public ThreeReplicaTest {
+ protected:
+  // Empty on success, else why the test cannot run here.
+  std::string make_network() {
+    net_ = std::make_unique<NetLab>(3);
+    if (std::string why = net_->create(dir_); !why.empty()) return why;
+    place_ = [this](int member, std::vector<std::string> argv) { return net_->exec(member, std::move(argv)); };
     return {};
   }
-  bool cut() { return run(fmt::format("{} -n {} link set {} down", kIp, a_, va_)) == 0; }
-  bool heal() { return run(fmt::format("{} -n {} link set {} up", kIp, a_, va_)) == 0; }
-
-  // A Cyclone config for one side: its veth end only, unicast to both addresses.
-  std::string write_config(const std::string& dir, bool side_a) const {
-    const std::string path = dir + (side_a ? "/cyclone-a.xml" : "/cyclone-b.xml");
-    std::ofstream f{path};
-    f << "<CycloneDDS xmlns=\"https://cdds.io/config\"><Domain id=\"any\"><General><Interfaces>"
-      << "<NetworkInterface name=\"" << (side_a ? va_ : vb_) << "\"/></Interfaces>"
-      << "<AllowMulticast>false</AllowMulticast></General><Discovery>"
-      << "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex>"
-      << "<Peers><Peer address=\"" << addr_a_ << "\"/><Peer address=\"" << addr_b_ << "\"/></Peers>"
-      << "<LeaseDuration>1s</LeaseDuration></Discovery></Domain></CycloneDDS>\n";
-    return path;
+  void TearDown() override {
+    // The children first (they hold the namespaces), then the namespaces.
+    ThreeReplicaTest::TearDown();
+    net_.reset();
   }
-  [[nodiscard]] const std::string& a() const { return a_; }
-  [[nodiscard]] const std::string& b() const { return b_; }
-
- private:
-  std::string a_, b_, va_, vb_, addr_a_, addr_b_;
+  std::unique_ptr<NetLab> net_;
 };
 
-TEST_F(ReorgdSystemTest, APartitionedPairOfReplicasConvergesOnOnePrimaryWhenTheLinkHeals) {
-  NamespacePair net;
-  if (const std::string why = net.create(); !why.empty()) GTEST_SKIP() << why;
-  const std::string conf_a = net.write_config(dir_, true);
-  const std::string conf_b = net.write_config(dir_, false);
-  const std::string org = std::string{CADRE_SOURCE_DIR} + "/config/organizations/ied.yaml";
-  auto in_ns = [&](const std::string& ns, const std::string& conf, std::vector<std::string> argv) {
-    std::vector<std::string> full{kIp, "netns", "exec", ns, "/usr/bin/env", "CYCLONEDDS_URI=file://" + conf};
-    full.insert(full.end(), argv.begin(), argv.end());
-    return full;
-  };
-  auto replica = [&](const std::string& ns, const std::string& conf, const std::string& id, int strength) {
-    return &spawn(id, in_ns(ns, conf,
-                            {CADRE_REORGD, "--org", org, "--replica-id", id, "--strength", std::to_string(strength),
-                             "--journal", dir_ + "/" + id + ".db", "--domain", std::to_string(domain_),
-                             "--grace-ms", "500"}));
-  };
-  auto agent = [&](const std::string& ns, const std::string& conf, const std::string& id, const std::string& type,
-                   const std::string& caps) {
-    return &spawn(id, in_ns(ns, conf,
-                            {CADRE_TEST_AGENT, "--id", id, "--types", type, "--possesses", caps, "--domain",
-                             std::to_string(domain_), "--lease-ms", "500", "--resend-ms", "500"}));
-  };
-  Child* r1 = replica(net.a(), conf_a, "r1", 20);
-  Child* r2 = replica(net.b(), conf_b, "r2", 10);
-  Child* laptop = agent(net.a(), conf_a, "laptop", "Laptop", kLaptopCaps);
-  Child* pa = agent(net.a(), conf_a, "patroller-a", "Patroller", kPatrollerCaps);
-  Child* pb = agent(net.b(), conf_b, "patroller-b", "Patroller", kPatrollerCaps);
-  const std::vector<Child*> patrollers{pa, pb};
-  const std::vector<Child*> agents{laptop, pa, pb};
+TEST_F(PartitionTest, CutOffLeaderAcknowledgesNothingStepsDownAndFollowsTheNewTermWhenHealed) {
+  if (std::string why = make_network(); !why.empty()) GTEST_SKIP() << why;
+  std::vector<Child*> watches;
+  for (int m = 0; m < 3; ++m) watches.push_back(&start_watch(m));
+  for (const auto& id : kReplicaIds) start_replica(id);
+  const std::vector<Child*> patrollers = start_patrollers(3, /*spread_over_members=*/true);
   for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
-
-  // 1. Linked.
-  ASSERT_TRUE(wait_for([&] { return the_one(laptop->held_of("InteractWithUser")) != 0; }));
-  laptop->send(fmt::format("event monitor {} area=0,0;100,0;100,100;0,100", the_one(laptop->held_of("InteractWithUser"))));
-  ASSERT_TRUE(wait_for([&] { return the_one(laptop->held_of("DivideArea")) != 0; }));
-  const std::uint64_t divide = the_one(laptop->held_of("DivideArea"));
-  for (const char* a : {"A", "B", "C", "D"}) {
-    laptop->send(fmt::format("event patrol {} area_id={} area=0,0;50,0;50,50;0,50", divide, a));
+  const auto first = wait_leader(*watches[0], kReplicaIds, 60s);
+  ASSERT_TRUE(first) << "no leader that all three namespaces' replicas know";
+  const int side = member_of(first->replica);
+  Child& watch_l = *watches[static_cast<std::size_t>(side)];
+  Child& watch_m = *watches[static_cast<std::size_t>((side + 1) % 3)];
+  Child& laptop = start_laptop(side);
+  std::vector<Child*> agents = patrollers;
+  agents.push_back(&laptop);
+  std::vector<Child*> majority_patrollers;
+  std::vector<std::string> majority;
+  for (int m = 0; m < 3; ++m) {
+    if (m == side) continue;
+    majority.push_back(kReplicaIds[static_cast<std::size_t>(m)]);
+    majority_patrollers.push_back(patrollers[static_cast<std::size_t>(m)]);
   }
-  std::set<std::uint64_t> areas;
-  auto all_areas = [&] {
-    areas.clear();
-    for (const Child* p : patrollers) {
-      for (std::uint64_t g : p->held_of("PatrolArea")) areas.insert(g);
-    }
-    return areas;
+
+  // Linked: four areas spread over the patrollers.
+  const std::uint64_t divide = monitor(laptop);
+  ASSERT_NE(divide, 0u);
+  int sent = 0;
+  for (; sent < 4; ++sent) patrol(laptop, divide, sent + 1);
+  ASSERT_TRUE(wait_for([&] {
+    const auto a = areas_held(patrollers);
+    return laptop.highest_acked() == 5 && a.size() == 4 && covered_once(a, patrollers);
+  }, 30s));
+
+  // Cut: the laptop keeps sending, one event every 100 ms.
+  ASSERT_TRUE(net_->cut(side));
+  const auto cut_at = std::chrono::steady_clock::now();
+  std::optional<std::uint64_t> acked_after_grace;  // the laptop's ack level 1 s after the cut
+  std::optional<Status> second;
+  bool stepped_down = false;
+  auto send_one = [&] {
+    patrol(laptop, divide, ++sent);
+    std::this_thread::sleep_for(100ms);
+    pump_all();
+    if (!acked_after_grace && std::chrono::steady_clock::now() - cut_at > 1s) acked_after_grace = laptop.highest_acked();
   };
-  ASSERT_TRUE(wait_for([&] {
-    return laptop->printed("acked 5") && all_areas().size() == 4 && covered_once(areas, patrollers) &&
-           !pa->held_of("PatrolArea").empty() && !pb->held_of("PatrolArea").empty();
-  })) << "the four areas were not spread over both patrollers";
-  const std::set<std::uint64_t> four = areas;
-  const std::uint64_t linked_epoch = laptop->highest_epoch();
+  const auto until = cut_at + 60s;
+  while (std::chrono::steady_clock::now() < until) {
+    send_one();
+    const auto mine = latest(watch_l);
+    auto it = mine.find(first->replica);
+    stepped_down = it != mine.end() && !it->second.primary;
+    second = leader_of(watch_m, {majority.begin(), majority.end()});
+    if (acked_after_grace && stepped_down && second && second->term > first->term &&
+        all_in_term(majority_patrollers, second->term) && std::chrono::steady_clock::now() - cut_at > 4s) {
+      break;
+    }
+  }
+  ASSERT_TRUE(stepped_down) << first->replica << " did not step down while cut off";
+  ASSERT_TRUE(second && second->term > first->term) << "the majority side elected no leader";
+  ASSERT_TRUE(all_in_term(majority_patrollers, second->term)) << "the majority side's patrollers do not follow term "
+                                                              << second->term;
+  ASSERT_TRUE(acked_after_grace);
+  // Nothing acknowledged from 1 s after the cut on (what was committed before it may be acked
+  // just after it), while the laptop sent at least 30 more events.
+  EXPECT_EQ(laptop.highest_acked(), *acked_after_grace) << "the cut-off side acknowledged events";
+  EXPECT_GE(sent, 4 + 30);
+  EXPECT_LT(laptop.highest_acked(), 1u + static_cast<std::uint64_t>(sent));
+  EXPECT_EQ(laptop.highest_epoch(), first->term) << "the laptop saw a new term while cut off";
 
-  // 2. Cut: each side reorganizes around what it can see.
-  ASSERT_TRUE(net.cut());
-  ASSERT_TRUE(wait_for([&] {
-    return pa->held_of("PatrolArea") == four && pb->held_of("PatrolArea") == four;
-  })) << "each side's patroller should hold every area while the link is down";
-  EXPECT_GT(pb->highest_epoch(), linked_epoch) << "B's replica did not take over";
-
-  // 3. Healed: one primary, the highest epoch; the areas are held once again.
-  ASSERT_TRUE(net.heal());
-  ASSERT_TRUE(wait_for([&] {
-    const std::uint64_t e = pb->highest_epoch();
-    return laptop->highest_epoch() == e && pa->highest_epoch() == e && all_areas() == four &&
-           covered_once(four, patrollers);
-  })) << "the agents did not converge on one primary after the link healed";
-  EXPECT_GT(pb->highest_epoch(), linked_epoch);
-  // The lower epoch's primary steps down and installs the other's snapshot.
-  ASSERT_TRUE(wait_for([&] {
-    const std::string logs = r1->stderr_text() + r2->stderr_text();
-    const auto down = logs.find("steps down");
-    return down != std::string::npos && logs.find("installed the primary's snapshot", down) != std::string::npos;
-  })) << "no replica stepped down and resynchronized";
-  std::this_thread::sleep_for(1000ms);  // a last status round, so both journals hold the final entries
-
+  // Healed: the old leader follows the new term; everything the laptop sent is applied once.
+  ASSERT_TRUE(net_->heal(side));
+  std::optional<Status> now;
+  ASSERT_TRUE(wait_for(
+      [&] {
+        now = leader_of(watch_m);
+        const auto a = areas_held(patrollers);
+        return now && now->term >= second->term && agree(watch_l, kReplicaIds, now->replica) &&
+               agree(watch_m, kReplicaIds, now->replica) && all_in_term(agents, now->term) &&
+               laptop.highest_acked() == 1u + static_cast<std::uint64_t>(sent) &&
+               a.size() == static_cast<std::size_t>(sent) && covered_once(a, patrollers);
+      },
+      60s))
+      << "after healing: not one term, or not every event applied once";
+  EXPECT_NE(now->replica, first->replica);
+  for (Child* w : watches) {
+    EXPECT_EQ(acks_never_go_back(*w), "") << w->name();
+    EXPECT_EQ(terms_go_forward(*w), "") << w->name();
+  }
   for (Child* a : agents) {
     std::string why;
     EXPECT_TRUE(one_epoch_at_a_time(*a, &why)) << a->name() << ": " << why;
   }
-  for (Child* r : {r1, r2}) {
-    const int status = r->stop(SIGTERM);
-    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << r->name() << " status " << status;
+  ASSERT_TRUE(wait_for([&] { return agree(watch_m, kReplicaIds, now->replica, 0); }, 30s));
+  stop_replicas_and_check_journals("bridge/laptop", 1u + static_cast<std::uint64_t>(sent), sent);
+}
+
+TEST_F(PartitionTest, OldJournalAndDownLinkFollowerDoesNotTakeOverWhenItsLinkComesBack) {
+  if (std::string why = make_network(); !why.empty()) GTEST_SKIP() << why;
+  std::vector<Child*> watches;
+  for (int m = 0; m < 3; ++m) watches.push_back(&start_watch(m));
+  for (const auto& id : kReplicaIds) start_replica(id);
+  for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
+  const auto first = wait_leader(*watches[0], kReplicaIds, 60s);
+  ASSERT_TRUE(first);
+  // f: a follower; the laptop runs in the third member (neither f's nor, later, cut off).
+  const int lead = member_of(first->replica);
+  const int fm = (lead + 1) % 3;
+  const int other = (lead + 2) % 3;
+  const std::string f = kReplicaIds[static_cast<std::size_t>(fm)];
+  Child& laptop = start_laptop(other);
+  Child& watch = *watches[static_cast<std::size_t>(other)];
+  const std::uint64_t divide = monitor(laptop);
+  ASSERT_NE(divide, 0u);
+  int sent = 0;
+  auto patrols = [&](int k) {
+    for (int i = 0; i < k; ++i) patrol(laptop, divide, ++sent);
+    return wait_for([&] { return laptop.highest_acked() == 1u + static_cast<std::uint64_t>(sent); }, 30s);
+  };
+  ASSERT_TRUE(patrols(5));
+  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, first->replica, 6); }, 30s));
+  {
+    const int status = stop_replica(f, SIGTERM);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << f << " status " << status;
   }
-  auto organization = reorg::config::load_organization(org);
-  ASSERT_TRUE(organization) << organization.error().message;
-  std::vector<std::string> states;
-  for (const char* id : {"r1", "r2"}) {
-    auto j = reorg::SqliteJournal::open(dir_ + "/" + id + ".db");
-    ASSERT_TRUE(j) << j.error().message;
-    auto loaded = (*j)->load();
-    ASSERT_TRUE(loaded) << loaded.error().message;
-    auto log = reorg::recover(*organization, std::move(*loaded));
-    ASSERT_TRUE(log) << id << ": " << log.error().message;
-    states.push_back(reorg::encode(log->control().state()).dump());
+  const std::string old_copy = dir_ + "/old-" + f + ".db";
+  copy_journal(journal_of(f), old_copy);
+  start_replica(f);
+  ASSERT_TRUE(patrols(5));
+  // A higher term: the leader killed and restarted.
+  stop_replica(first->replica, SIGKILL);
+  std::optional<Status> second;
+  ASSERT_TRUE(wait_for(
+      [&] {
+        second = leader_of(watch);
+        return second && second->term > first->term;
+      },
+      30s));
+  start_replica(first->replica);
+  ASSERT_TRUE(patrols(5));
+  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, second->replica, 16); }, 30s));
+
+  // f on its old journal, its link down for 5 s (its election timer fires over and over).
+  stop_replica(f, SIGKILL);
+  copy_journal(old_copy, journal_of(f));
+  ASSERT_TRUE(net_->cut(fm));
+  const std::size_t mark = watch.lines().size();
+  Child& alone = start_replica(f);
+  Child& watch_f = *watches[static_cast<std::size_t>(fm)];
+  const std::size_t mark_f = watch_f.lines().size();
+  ASSERT_TRUE(wait_for([&] {
+    const auto st = latest(watch_f);
+    return st.contains(f);
+  }, 30s)) << f << " did not start";
+  // An observation window (5 s, some ten election timeouts), not an assertion on timing.
+  const auto alone_since = std::chrono::steady_clock::now();
+  (void)wait_for([&] { return std::chrono::steady_clock::now() - alone_since > 5s; }, 10s);
+  ASSERT_TRUE(patrols(5));          // the majority goes on meanwhile
+  ASSERT_TRUE(net_->heal(fm));
+  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, second->replica, 21); }, 45s))
+      << f << " did not catch up once its link was back";
+  ASSERT_TRUE(patrols(2));
+  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, second->replica, 23); }, 30s));
+  for (const Status& s : statuses(watch, mark)) {
+    EXPECT_FALSE(s.primary && s.replica != second->replica) << s.replica << " claims to lead term " << s.term;
+    if (s.primary) {
+      EXPECT_EQ(s.term, second->term) << "the leader's term changed";
+    }
   }
-  EXPECT_EQ(states[0], states[1]) << "the replicas did not converge";
-  for (Child* a : agents) a->stop(SIGTERM);
+  for (const Status& s : statuses(watch_f, mark_f)) {
+    EXPECT_FALSE(s.replica == f && s.primary) << f << " led term " << s.term << " on its old journal";
+  }
+  const auto now = leader_of(watch);
+  ASSERT_TRUE(now);
+  EXPECT_EQ(now->replica, second->replica);
+  EXPECT_EQ(now->term, second->term) << f << " disturbed the leader when its link came back";
+  for (Child* w : watches) {
+    EXPECT_EQ(terms_go_forward(*w), "") << w->name();
+    EXPECT_EQ(acks_never_go_back(*w), "") << w->name();
+  }
+  (void)alone;
+  stop_replicas_and_check_journals("bridge/laptop", 23, 22);
 }
 
 }  // namespace

@@ -1,146 +1,379 @@
-// System tier: three cadre-reorgd replicas (strengths 30, 20, 10; each its own journal), a laptop
-// and three patrollers on one loopback domain.
-//  1. The laptop raises `monitor`, then ten `patrol` events; the primary is killed with SIGKILL
-//     while they are in flight, and ten more follow. A backup takes over; every event is applied
-//     (twenty distinct PatrolArea goals, each held by exactly one patroller, the laptop's
-//     watermark at 21), none twice (no (sender, seq) twice in any journal); the agents follow
-//     the new primary's epoch.
-//  2. Every replica is killed and all three start again on their journals: the goals and
-//     assignments are as before, under a higher epoch, and a new event is applied once.
-//  3. After SIGTERM, the three journals recover to the same state and watermarks.
-// The epoch names its primary: epoch % kEpochSlots is the primary's strength (replica.hpp).
-#include <set>
-#include <utility>
-
-#include "cadre/reorg/codec.hpp"
-#include "cadre/reorg/config/loader.hpp"
-#include "cadre/reorg/journal.hpp"
-#include "cadre/reorg/journal/sqlite_journal.hpp"
-#include "system_support.hpp"
+// System tier: three cadre-reorgd replicas (a Raft cluster r1, r2, r3, each its own journal),
+// cadre-test-agent agents and a cadre-system-watch reader on one loopback domain; real
+// processes, SIGKILL, SIGSTOP, restarts. Each test checks, through what the service publishes
+// (the agents' assignments and acks, the replicas' ReplicaStatus) and through the journals
+// replayed after every replica stopped:
+//  - LeaderKilled...: the leader is killed (SIGKILL) while the laptop has events in flight:
+//    every event it was acknowledged is in the new leader's state (acks never go back; every
+//    area held once, each journal holds each event once); the agents follow the new term; the
+//    killed replica restarts and follows without taking over; then all three are killed and
+//    restarted: same goals under a higher term, a new event applied once.
+//  - OldJournal...: a follower restarted on an old copy of its journal does not take over (the
+//    leader and its term stay), catches up, and terms never go backwards.
+//  - DeletedJournal...: a follower's journal deleted while it is stopped: it restarts empty,
+//    installs the leader's snapshot (while the laptop keeps sending), reports the leader's state
+//    digests, and with the leader then killed the service still has every acknowledged input (a
+//    next event is acked in sequence; the journals hold the laptop's watermark).
+//  - StoppedLeader...: a SIGSTOPped leader is replaced; resumed, it steps down; no agent acts on
+//    its old term or holds assignments of two terms.
+// Waits are bounded and poll; nothing asserts on timing.
+#include "three_replicas.hpp"
 
 namespace {
 
 using namespace std::chrono_literals;
 using namespace cadre::system_test;
-namespace reorg = cadre::reorg;
 
-struct Replica {
-  std::string id;
-  int strength;
-  Child* process = nullptr;
-};
+class ReplicationTest : public ThreeReplicaTest {};
 
-std::string area(int n) { return fmt::format("P{:02}", n); }
-
-TEST_F(ReorgdSystemTest, ThreeReplicasLoseNoEventWhenThePrimaryDiesAndResumeWhenAllRestart) {
-  std::vector<Replica> replicas{{"r1", 30}, {"r2", 20}, {"r3", 10}};
-  for (auto& r : replicas) r.process = &spawn_replica(r.id + "-a", r.id, r.strength);
-  Child& laptop = spawn_agent("laptop", "Laptop", kLaptopCaps);
-  std::vector<Child*> patrollers;
-  for (const char* id : {"patroller-1", "patroller-2", "patroller-3"}) {
-    patrollers.push_back(&spawn_agent(id, "Patroller", kPatrollerCaps));
-  }
-  for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
+TEST_F(ReplicationTest, LeaderKilledWithEventsInFlightLosesNoAcknowledgedEventAndAllThreeRestartTogether) {
+  Child& watch = start_watch();
+  for (const auto& id : kReplicaIds) start_replica(id);
+  Child& laptop = start_laptop();
+  const std::vector<Child*> patrollers = start_patrollers(3);
   std::vector<Child*> agents = patrollers;
   agents.push_back(&laptop);
+  for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
 
-  ASSERT_TRUE(wait_for([&] { return the_one(laptop.held_of("InteractWithUser")) != 0; }));
-  const std::uint64_t interact = the_one(laptop.held_of("InteractWithUser"));
-  laptop.send("event monitor " + std::to_string(interact) + " area=0,0;100,0;100,100;0,100");
-  ASSERT_TRUE(wait_for([&] { return the_one(laptop.held_of("DivideArea")) != 0; }));
-  const std::uint64_t divide = the_one(laptop.held_of("DivideArea"));
-  ASSERT_TRUE(wait_for([&] { return laptop.printed("acked 1"); }));
+  const auto first = wait_leader(watch);
+  ASSERT_TRUE(first) << "no leader that all three replicas know";
+  const std::uint64_t divide = monitor(laptop);
+  ASSERT_NE(divide, 0u) << "monitor did not make a DivideArea goal";
+  ASSERT_TRUE(wait_for([&] { return laptop.highest_acked() >= 1; }));
 
-  // The primary is the replica whose strength is the epoch's slot.
-  const std::uint64_t first_epoch = laptop.highest_epoch();
-  auto by_slot = [&](std::uint64_t epoch) -> Replica* {
-    for (auto& r : replicas) {
-      if (static_cast<std::uint64_t>(r.strength) == epoch % reorg::kEpochSlots) return &r;
-    }
-    return nullptr;
-  };
-  Replica* primary = by_slot(first_epoch);
-  ASSERT_NE(primary, nullptr) << "epoch " << first_epoch;
+  // Patrol events one every 25 ms; once the leader has acknowledged two of them, a burst of five
+  // and the leader killed (SIGKILL) right after them, with them in flight; 30 in all.
+  int sent = 0;
+  while (sent < 30) {
+    patrol(laptop, divide, ++sent);
+    std::this_thread::sleep_for(25ms);
+    pump_all();
+    if (sent >= 5 && laptop.highest_acked() >= 3) break;
+  }
+  ASSERT_LE(sent, 25) << "the leader acknowledged too little";
+  for (int i = 0; i < 5; ++i) patrol(laptop, divide, ++sent);
+  stop_replica(first->replica, SIGKILL);
+  const int killed_after = sent;
+  while (sent < 30) {
+    patrol(laptop, divide, ++sent);
+    std::this_thread::sleep_for(25ms);
+    pump_all();
+  }
 
-  // Ten events, the primary killed with them in flight, ten more.
-  auto patrol = [&](int n) {
-    laptop.send(fmt::format("event patrol {} area_id={} area=0,0;50,0;50,50;0,50", divide, area(n)));
-  };
-  for (int n = 1; n <= 10; ++n) patrol(n);
-  primary->process->stop(SIGKILL);
-  for (int n = 11; n <= 20; ++n) patrol(n);
-
+  std::vector<std::string> survivors;
+  for (const auto& id : kReplicaIds) {
+    if (id != first->replica) survivors.push_back(id);
+  }
+  std::optional<Status> second;
   std::set<std::uint64_t> areas;
-  auto all_areas = [&] {
-    areas.clear();
-    for (const Child* p : patrollers) {
-      for (std::uint64_t g : p->held_of("PatrolArea")) areas.insert(g);
-    }
-    return areas;
-  };
-  ASSERT_TRUE(wait_for([&] {
-    return laptop.printed("acked 21") && all_areas().size() == 20 && covered_once(areas, patrollers);
-  })) << "not every event was applied after the primary died";
-  const std::uint64_t second_epoch = laptop.highest_epoch();
-  EXPECT_GT(second_epoch, first_epoch);
-  Replica* successor = by_slot(second_epoch);
-  ASSERT_NE(successor, nullptr);
-  EXPECT_NE(successor, primary);
-  ASSERT_TRUE(wait_for([&] {
-    return std::all_of(agents.begin(), agents.end(), [&](const Child* a) { return a->highest_epoch() == second_epoch; });
-  })) << "the agents do not all follow the new primary";
-  const std::set<std::uint64_t> areas_before = areas;
-
-  // Kill every replica; start all three again on their journals.
-  for (auto& r : replicas) {
-    if (&r != primary) r.process->stop(SIGKILL);
+  ASSERT_TRUE(wait_for(
+      [&] {
+        second = leader_of(watch, {survivors.begin(), survivors.end()});
+        areas = areas_held(patrollers);
+        return second && second->term > first->term && laptop.highest_acked() == 31 && areas.size() == 30 &&
+               covered_once(areas, patrollers) && all_in_term(agents, second->term);
+      },
+      45s))
+      << "after the leader (" << first->replica << ", term " << first->term
+      << ") was killed: not every event was applied, or the agents do not follow one new term";
+  // What the first leader acknowledged (the laptop's acks before it saw the new term) was not
+  // everything: events were in flight when it died.
+  std::uint64_t acked_by_first = 0;
+  for (const auto& l : laptop.lines()) {
+    if (l.rfind("epoch ", 0) == 0 && std::stoull(l.substr(6)) > first->term) break;
+    if (l.rfind("acked ", 0) == 0) acked_by_first = std::max<std::uint64_t>(acked_by_first, std::stoull(l.substr(6)));
   }
-  for (auto& r : replicas) r.process = &spawn_replica(r.id + "-b", r.id, r.strength);
-  ASSERT_TRUE(wait_for([&] {
-    return std::all_of(agents.begin(), agents.end(), [&](const Child* a) { return a->highest_epoch() > second_epoch; });
-  })) << "the agents did not see the restarted replicas' epoch";
-  ASSERT_TRUE(wait_for([&] { return all_areas() == areas_before && covered_once(areas, patrollers); }))
-      << "the goals or assignments changed across the restart";
-  EXPECT_EQ(the_one(laptop.held_of("InteractWithUser")), interact);
+  EXPECT_GE(acked_by_first, 3u);
+  EXPECT_LT(acked_by_first, 1u + static_cast<std::uint64_t>(killed_after)) << "nothing was in flight at the kill";
+  EXPECT_EQ(acks_never_go_back(watch), "");
+  EXPECT_EQ(terms_go_forward(watch), "");
+
+  // The killed replica restarts on its journal: it follows the new leader, which stays.
+  start_replica(first->replica);
+  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, second->replica, second->applied); }, 30s))
+      << first->replica << " did not catch up with " << second->replica;
+  {
+    const auto now = leader_of(watch);
+    ASSERT_TRUE(now);
+    EXPECT_EQ(now->replica, second->replica);
+    EXPECT_EQ(now->term, second->term) << "the restarted replica disturbed the leader";
+  }
+
+  // All three killed and started again on their journals: the same goals, held once, under a
+  // higher term, and a new event applied once.
+  const std::set<std::uint64_t> before = areas;
+  for (const auto& id : kReplicaIds) stop_replica(id, SIGKILL);
+  for (const auto& id : kReplicaIds) start_replica(id);
+  std::optional<Status> third;
+  ASSERT_TRUE(wait_for(
+      [&] {
+        third = leader_of(watch);
+        areas = areas_held(patrollers);
+        return third && third->term > second->term && all_in_term(agents, third->term) && areas == before &&
+               covered_once(areas, patrollers);
+      },
+      45s))
+      << "the restarted cluster did not resume the same goals under a higher term";
   EXPECT_EQ(the_one(laptop.held_of("DivideArea")), divide);
-
-  // A new event after the restart is applied once.
-  patrol(21);
-  ASSERT_TRUE(wait_for([&] { return laptop.printed("acked 22") && all_areas().size() == 21; }))
+  patrol(laptop, divide, 31);
+  ASSERT_TRUE(wait_for([&] { return laptop.highest_acked() == 32 && areas_held(patrollers).size() == 31; }, 30s))
       << "the event raised after the restart was not applied";
-  // Let the backups catch up (their status reports the primary's index) before stopping.
-  std::this_thread::sleep_for(1500ms);
-
-  for (auto& r : replicas) {
-    const int status = r.process->stop(SIGTERM);
-    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << r.id << " status " << status;
+  for (Child* a : agents) {
+    std::string why;
+    EXPECT_TRUE(one_epoch_at_a_time(*a, &why)) << a->name() << ": " << why;
   }
+  EXPECT_EQ(acks_never_go_back(watch), "");
+  EXPECT_EQ(terms_go_forward(watch), "");
 
-  // Every journal recovers to the same state: the laptop's 22 inputs applied, none twice.
-  auto org = reorg::config::load_organization(std::string{CADRE_SOURCE_DIR} + "/config/organizations/ied.yaml");
-  ASSERT_TRUE(org) << org.error().message;
-  std::optional<std::string> state;
-  for (const auto& r : replicas) {
-    auto j = reorg::SqliteJournal::open(dir_ + "/" + r.id + ".db");
-    ASSERT_TRUE(j) << j.error().message;
-    auto loaded = (*j)->load();
-    ASSERT_TRUE(loaded) << loaded.error().message;
-    std::set<std::pair<std::string, std::uint64_t>> seen;
-    for (const reorg::LogEntry& e : loaded->entries) {
-      EXPECT_TRUE(seen.emplace(e.envelope.source, e.envelope.seq).second)
-          << r.id << ": input " << e.envelope.seq << " of " << e.envelope.source << " is in the log twice";
-    }
-    auto log = reorg::recover(*org, std::move(*loaded));
-    ASSERT_TRUE(log) << r.id << ": " << log.error().message;
-    EXPECT_EQ(log->watermark("bridge/laptop"), 22u) << r.id;
-    const std::string s = reorg::encode(log->control().state()).dump();
-    if (!state) {
-      state = s;
-    } else {
-      EXPECT_EQ(s, *state) << r.id << " recovered another state";
+  const auto last = leader_of(watch);
+  ASSERT_TRUE(last);
+  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, last->replica, last->applied); }, 30s));
+  stop_replicas_and_check_journals("bridge/laptop", 32, 31);
+}
+
+TEST_F(ReplicationTest, OldJournalFollowerRestartedOnAnOldCopyOfItsJournalDoesNotTakeOver) {
+  Child& watch = start_watch();
+  for (const auto& id : kReplicaIds) start_replica(id);
+  Child& laptop = start_laptop();
+  for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
+  const auto first = wait_leader(watch);
+  ASSERT_TRUE(first);
+  const std::uint64_t divide = monitor(laptop);
+  ASSERT_NE(divide, 0u);
+  int sent = 0;
+  auto patrols = [&](int k) {
+    for (int i = 0; i < k; ++i) patrol(laptop, divide, ++sent);
+    return wait_for([&] { return laptop.highest_acked() == 1u + static_cast<std::uint64_t>(sent); }, 30s);
+  };
+  ASSERT_TRUE(patrols(5));
+  const std::string f = first->replica == "r1" ? "r2" : "r1";  // a follower
+
+  // An old copy of f's journal (term first->term, 6 inputs).
+  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, first->replica, 6); }));
+  {
+    const int status = stop_replica(f, SIGTERM);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << f << " status " << status;
+  }
+  const std::string old_copy = dir_ + "/old-" + f + ".db";
+  copy_journal(journal_of(f), old_copy);
+  start_replica(f);
+  ASSERT_TRUE(patrols(5));
+  // The cluster moves on to a higher term: its leader is killed and restarted.
+  stop_replica(first->replica, SIGKILL);
+  std::optional<Status> second;
+  ASSERT_TRUE(wait_for(
+      [&] {
+        second = leader_of(watch);
+        return second && second->term > first->term;
+      },
+      30s));
+  start_replica(first->replica);
+  ASSERT_TRUE(patrols(5));
+  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, second->replica, 16); }, 30s));
+
+  // f killed and started again on the old copy, while events keep coming.
+  stop_replica(f, SIGKILL);
+  copy_journal(old_copy, journal_of(f));
+  const std::size_t mark = watch.lines().size();
+  start_replica(f);
+  const auto restarted = std::chrono::steady_clock::now();
+  ASSERT_TRUE(patrols(5));
+  // It catches up, and for at least 3 s (ten election timeouts) after its start it never leads.
+  ASSERT_TRUE(wait_for(
+      [&] {
+        return std::chrono::steady_clock::now() - restarted > 3s &&
+               agree(watch, kReplicaIds, second->replica, 21);
+      },
+      30s))
+      << f << " did not catch up from its old journal";
+  for (const Status& s : statuses(watch, mark)) {
+    EXPECT_FALSE(s.primary && s.replica != second->replica)
+        << s.replica << " claims to lead term " << s.term << " after " << f << " came back on its old journal";
+    if (s.primary) {
+      EXPECT_EQ(s.term, second->term) << "the leader's term changed";
     }
   }
-  for (Child* a : agents) a->stop(SIGTERM);
+  const auto now = leader_of(watch);
+  ASSERT_TRUE(now);
+  EXPECT_EQ(now->replica, second->replica);
+  EXPECT_EQ(now->term, second->term);
+  EXPECT_EQ(terms_go_forward(watch), "");
+  EXPECT_EQ(acks_never_go_back(watch), "");
+  stop_replicas_and_check_journals("bridge/laptop", 21, 20);
+}
+
+TEST_F(ReplicationTest, DeletedJournalFollowerStartsEmptyInstallsTheLeadersSnapshotAndNoAckedInputIsLost) {
+  Child& watch = start_watch();
+  for (const auto& id : kReplicaIds) start_replica(id);
+  Child& laptop = start_laptop();
+  for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
+  ASSERT_TRUE(wait_leader(watch));
+  // Enough commands for the leaders to take a snapshot (at 2,048 entries) and drop the entries
+  // before it but 512: events the organization rejects (an unknown goal), cheap to apply, one
+  // every 3 ms, so most commands carry one. (On a loaded machine the leader may change meanwhile.)
+  std::uint64_t sent = 0;
+  auto leader_index = [&] {
+    const auto l = leader_of(watch);
+    return l ? l->applied : 0;
+  };
+  const auto until = std::chrono::steady_clock::now() + 150s;
+  while (std::chrono::steady_clock::now() < until && leader_index() < 2300) {
+    for (int i = 0; i < 10; ++i) {
+      laptop.send("achieved 999999");
+      ++sent;
+      std::this_thread::sleep_for(3ms);
+    }
+    pump_all();
+  }
+  ASSERT_TRUE(wait_for([&] { return laptop.highest_acked() == sent; }, 30s));
+  std::optional<Status> leader;
+  ASSERT_TRUE(wait_for([&] {
+    leader = leader_of(watch);
+    return leader && leader->applied >= 2300 && agree(watch, kReplicaIds, leader->replica, leader->applied);
+  }, 30s))
+      << "the leader did not reach log index 2,300 (" << sent << " events sent)";
+
+  const std::string f = leader->replica == "r1" ? "r2" : "r1";
+  {
+    const int status = stop_replica(f, SIGTERM);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << f << " status " << status;
+  }
+  delete_journal(journal_of(f));
+  const std::uint64_t index_at_restart = latest(watch).at(leader->replica).applied;
+  Child& fresh = start_replica(f);
+  // The laptop goes on sending (one event every 100 ms) until f has caught up beyond where the
+  // leader was at its restart. (With no new entry at all, libraft 0.15's leader ignores the empty
+  // follower's rejections as stale: they are at or below the match index it had for f.)
+  ASSERT_TRUE(wait_for(
+      [&] {
+        laptop.send("achieved 999999");
+        ++sent;
+        std::this_thread::sleep_for(100ms);
+        const auto st = latest(watch);
+        auto me = st.find(f);
+        return me != st.end() && me->second.applied > index_at_restart;
+      },
+      45s))
+      << f << " did not catch up after its journal was deleted";
+  ASSERT_TRUE(wait_for([&] { return laptop.highest_acked() == sent; }, 30s));
+  // Then, quiet, its state digests equal the leader's at the same index.
+  ASSERT_TRUE(wait_for(
+      [&] {
+        const auto st = latest(watch);
+        auto l = st.find(leader->replica);
+        auto me = st.find(f);
+        return l != st.end() && me != st.end() && me->second.applied == l->second.applied &&
+               me->second.state == l->second.state && me->second.senders == l->second.senders &&
+               me->second.state != "0000000000000000" && agree(watch, kReplicaIds, leader->replica);
+      },
+      30s))
+      << f << " does not report the leader's state digests at the leader's index";
+  EXPECT_NE(fresh.stderr_text().find("installed a snapshot at log index"), std::string::npos)
+      << f << " caught up without the leader's snapshot";
+
+  // The leader killed: the two others (one of them the fresh one) still hold every acked input,
+  // so the next event is the next in sequence and is acked.
+  const std::uint64_t acked = laptop.highest_acked();
+  stop_replica(leader->replica, SIGKILL);
+  std::vector<std::string> rest;
+  for (const auto& id : kReplicaIds) {
+    if (id != leader->replica) rest.push_back(id);
+  }
+  const auto next = wait_leader(watch, rest);
+  ASSERT_TRUE(next) << "no new leader after " << leader->replica << " was killed";
+  laptop.send("achieved 999999");
+  ASSERT_TRUE(wait_for([&] { return laptop.highest_acked() == acked + 1; }, 30s))
+      << "the event after the leader's death was not acknowledged in sequence";
+  EXPECT_EQ(acks_never_go_back(watch), "");
+  EXPECT_EQ(terms_go_forward(watch), "");
+  const auto last = leader_of(watch);
+  ASSERT_TRUE(last);
+  ASSERT_TRUE(wait_for([&] { return agree(watch, rest, last->replica, last->applied); }, 30s));
+  stop_replicas_and_check_journals("bridge/laptop", acked + 1, 0, rest);
+}
+
+TEST_F(ReplicationTest, StoppedLeaderResumedAfterANewOneWasElectedStepsDownAndNoAgentActsOnItsTerm) {
+  Child& watch = start_watch();
+  for (const auto& id : kReplicaIds) start_replica(id);
+  Child& laptop = start_laptop();
+  const std::vector<Child*> patrollers = start_patrollers(3);
+  std::vector<Child*> agents = patrollers;
+  agents.push_back(&laptop);
+  for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
+  const auto first = wait_leader(watch);
+  ASSERT_TRUE(first);
+  const std::uint64_t divide = monitor(laptop);
+  ASSERT_NE(divide, 0u);
+  for (int n = 1; n <= 5; ++n) patrol(laptop, divide, n);
+  ASSERT_TRUE(wait_for([&] {
+    const auto a = areas_held(patrollers);
+    return laptop.highest_acked() == 6 && a.size() == 5 && covered_once(a, patrollers);
+  }, 30s));
+
+  // SIGSTOP the leader; events keep coming while the two others elect.
+  replica(first->replica).signal(SIGSTOP);
+  for (int n = 6; n <= 15; ++n) {
+    patrol(laptop, divide, n);
+    std::this_thread::sleep_for(50ms);
+    pump_all();
+  }
+  std::optional<Status> second;
+  ASSERT_TRUE(wait_for(
+      [&] {
+        second = leader_of(watch);
+        const auto a = areas_held(patrollers);
+        return second && second->replica != first->replica && second->term > first->term &&
+               laptop.highest_acked() == 16 && a.size() == 15 && covered_once(a, patrollers) &&
+               all_in_term(agents, second->term);
+      },
+      45s))
+      << "no new leader took over from the stopped " << first->replica;
+
+  // Resumed: it steps down and follows; nothing it publishes of its old term is acted on.
+  std::map<const Child*, std::size_t> marks;
+  for (const Child* a : agents) marks[a] = a->lines().size();
+  const std::size_t watch_mark = watch.lines().size();
+  replica(first->replica).signal(SIGCONT);
+  const auto resumed = std::chrono::steady_clock::now();
+  patrol(laptop, divide, 16);
+  ASSERT_TRUE(wait_for(
+      [&] {
+        const auto st = latest(watch);
+        auto it = st.find(first->replica);
+        const auto a = areas_held(patrollers);
+        return std::chrono::steady_clock::now() - resumed > 3s && it != st.end() && !it->second.primary &&
+               it->second.term >= second->term && it->second.leader == second->replica &&
+               laptop.highest_acked() == 17 && a.size() == 16 && covered_once(a, patrollers);
+      },
+      30s))
+      << first->replica << " did not step down and follow " << second->replica << " once resumed";
+  for (const Child* a : agents) {
+    for (std::size_t i = marks[a]; i < a->lines().size(); ++i) {
+      std::istringstream in{a->lines()[i]};
+      std::string verb, role, cls;
+      std::uint64_t goal = 0, epoch = 0;
+      in >> verb;
+      if (verb != "assigned") continue;
+      in >> goal >> role >> cls >> epoch;
+      EXPECT_GE(epoch, second->term) << a->name() << " acted on '" << a->lines()[i] << "' after the old leader resumed";
+    }
+    EXPECT_EQ(a->highest_epoch(), second->term) << a->name();
+    std::string why;
+    EXPECT_TRUE(one_epoch_at_a_time(*a, &why)) << a->name() << ": " << why;
+  }
+  for (const Status& s : statuses(watch, watch_mark)) {
+    if (s.primary && s.replica != second->replica) {
+      EXPECT_LT(s.term, second->term) << s.replica << " claims to lead term " << s.term;
+    }
+  }
+  const auto now = leader_of(watch);
+  ASSERT_TRUE(now);
+  EXPECT_EQ(now->replica, second->replica);
+  EXPECT_EQ(now->term, second->term) << "the resumed replica disturbed the leader";
+  EXPECT_EQ(terms_go_forward(watch), "");
+  EXPECT_EQ(acks_never_go_back(watch), "");
+  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, second->replica, 0); }, 30s));
+  stop_replicas_and_check_journals("bridge/laptop", 17, 16);
 }
 
 }  // namespace

@@ -1,9 +1,10 @@
-// System tier: cadre-reorgd with the IED organization and four cadre-test-agent processes
-// (a laptop and three patrollers) on one loopback domain. The laptop raises `monitor` and five
+// System tier: one cadre-reorgd (a Raft cluster of one, `--replicas r1`) with the IED
+// organization and four cadre-test-agent processes (a laptop and three patrollers) on one
+// loopback domain. The laptop raises `monitor` and five
 // `patrol` events; the five PatrolArea goals are spread over the patrollers; a patroller killed
 // with SIGKILL and then one stopped with SIGSTOP lose their goals to the survivors; a reorgd
-// killed with SIGKILL and restarted on the same journal resumes under a higher epoch, the
-// agents follow it and a new event is applied exactly once.
+// killed with SIGKILL and restarted on the same journal leads again (its Raft term does not go
+// back), the agents keep their goals and a new event is applied exactly once.
 // Waits are bounded and poll the agents' stdout; nothing asserts on timing.
 #include "system_support.hpp"
 
@@ -66,15 +67,17 @@ TEST_F(ReorgdSystemTest, GoalsMoveToSurvivorsAndSurviveARestartOfTheService) {
   ASSERT_TRUE(wait_for([&] { return last->held_of("PatrolArea") == areas; }))
       << stopped->name() << "'s areas did not move to " << last->name();
 
-  // kill -9 the service and restart it on the same journal: it resumes under a higher epoch.
+  // kill -9 the service and restart it on the same journal: it leads again, in a term no lower
+  // than before (a sole voter elects itself without a new term: libraft's pre-vote round does not
+  // raise it), and publishes everything again.
   const std::uint64_t epoch_before = std::max(laptop.highest_epoch(), last->highest_epoch());
   ASSERT_GE(epoch_before, 1u);
   reorgd->stop(SIGKILL);
   reorgd = &spawn_reorgd("reorgd-2");
   ASSERT_TRUE(reorgd->started());
-  ASSERT_TRUE(wait_for([&] {
-    return laptop.highest_epoch() > epoch_before && last->highest_epoch() > epoch_before;
-  })) << "the agents did not see the restarted service's epoch";
+  ASSERT_TRUE(wait_for([&] { return reorgd->stderr_text().find("publishing") != std::string::npos; }))
+      << "the restarted service did not publish its state";
+  EXPECT_GE(laptop.highest_epoch(), epoch_before);
   // The agents still follow: nothing was lost or moved by the restart.
   EXPECT_EQ(last->held_of("PatrolArea"), areas);
   EXPECT_EQ(the_one(laptop.held_of("InteractWithUser")), interact);
@@ -95,7 +98,7 @@ TEST_F(ReorgdSystemTest, GoalsMoveToSurvivorsAndSurviveARestartOfTheService) {
 
 TEST_F(ReorgdSystemTest, AMissingOrganizationFileIsOneLineOnStderrAndExitCodeTwo) {
   Child& reorgd = spawn("reorgd", {CADRE_REORGD, "--org", dir_ + "/no-such-org.yaml", "--replica-id", "r1",
-                                   "--journal", journal_, "--domain", std::to_string(domain_)});
+                                   "--replicas", "r1", "--journal", journal_, "--domain", std::to_string(domain_)});
   ASSERT_TRUE(reorgd.started());
   int status = 0;
   ASSERT_EQ(::waitpid(reorgd.pid(), &status, 0), reorgd.pid());

@@ -1,7 +1,9 @@
 // System-tier support: child processes with piped stdin/stdout (Child), and a fixture that
 // gives each test a temporary directory and its own DDS domain on the loopback config
-// (ReorgdSystemTest: spawn_reorgd, spawn_agent, wait_for). Waits are bounded and poll the
-// children's stdout; nothing asserts on timing.
+// (ReorgdSystemTest: spawn_reorgd for one replica, spawn_replica for one of three, spawn_agent,
+// spawn_watch for cadre-system-watch, wait_for). Waits are bounded and poll the children's
+// stdout; nothing asserts on timing. The watch's lines are parsed by statuses() / acks()
+// (system_watch.cpp has the format); leader_of() and agree() read the Raft cluster from them.
 #pragma once
 
 #include <fcntl.h>
@@ -19,6 +21,7 @@
 #include <functional>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -27,6 +30,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include <fmt/format.h>
 
 #include "cadre/testing/dds_domain.hpp"
 
@@ -153,6 +158,14 @@ class Child {
     }
     return e;
   }
+  // The highest `acked N` this agent printed (0: none).
+  [[nodiscard]] std::uint64_t highest_acked() const {
+    std::uint64_t a = 0;
+    for (const auto& l : lines_) {
+      if (l.rfind("acked ", 0) == 0) a = std::max<std::uint64_t>(a, std::stoull(l.substr(6)));
+    }
+    return a;
+  }
   [[nodiscard]] bool printed(const std::string& line) const {
     for (const auto& l : lines_) {
       if (l == line) return true;
@@ -209,31 +222,56 @@ class ReorgdSystemTest : public ::testing::Test {
     children_.push_back(std::make_unique<Child>(name, std::move(argv), dir_));
     return *children_.back();
   }
-  Child& spawn_reorgd(const std::string& name) {
-    return spawn(name, {CADRE_REORGD, "--org", std::string{CADRE_SOURCE_DIR} + "/config/organizations/ied.yaml",
-                        "--replica-id", "r1", "--strength", "10", "--journal", journal_, "--domain",
-                        std::to_string(domain_), "--grace-ms", "500"});
+  // Where the test agents keep their outbox state (cadre-test-agent --state-dir).
+  [[nodiscard]] std::string state_dir() const { return dir_ + "/state"; }
+  // The organization every test uses.
+  static std::string org_path() { return std::string{CADRE_SOURCE_DIR} + "/config/organizations/ied.yaml"; }
+
+  // cadre-reorgd's flags for one replica: `id` of the cluster `replicas`, journal `journal`.
+  std::vector<std::string> reorgd_args(const std::string& id, const std::string& replicas, const std::string& journal,
+                                       const std::vector<std::string>& extra = {}) const {
+    std::vector<std::string> argv{CADRE_REORGD, "--org", org_path(), "--replica-id", id, "--replicas", replicas,
+                                  "--journal", journal, "--domain", std::to_string(domain_)};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return argv;
   }
-  // One of several replicas: its own id, strength (its epoch slot) and journal in dir_.
-  Child& spawn_replica(const std::string& name, const std::string& id, int strength) {
-    return spawn(name, {CADRE_REORGD, "--org", std::string{CADRE_SOURCE_DIR} + "/config/organizations/ied.yaml",
-                        "--replica-id", id, "--strength", std::to_string(strength), "--journal",
-                        dir_ + "/" + id + ".db", "--domain", std::to_string(domain_), "--grace-ms", "500"});
+  // A single replica (a Raft cluster of one) on journal_.
+  Child& spawn_reorgd(const std::string& name, const std::vector<std::string>& extra = {}) {
+    return spawn(name, reorgd_args("r1", "r1", journal_, extra));
+  }
+  // One of three replicas r1, r2, r3: its own journal dir_/<id>.db.
+  Child& spawn_replica(const std::string& name, const std::string& id, const std::vector<std::string>& extra = {}) {
+    return spawn(name, reorgd_args(id, "r1,r2,r3", dir_ + "/" + id + ".db", extra));
   }
   Child& spawn_agent(const std::string& id, const std::string& types, const std::string& possesses) {
-    return spawn(id, {CADRE_TEST_AGENT, "--id", id, "--types", types, "--possesses", possesses, "--domain",
-                      std::to_string(domain_), "--lease-ms", "500", "--resend-ms", "500"});
+    return spawn(id, agent_args(id, types, possesses));
   }
+  std::vector<std::string> agent_args(const std::string& id, const std::string& types,
+                                      const std::string& possesses) const {
+    // Its outbox (incarnation, numbering, unacknowledged events) in the test's own folder.
+    return {CADRE_TEST_AGENT, "--id",       id,         "--types",     types, "--possesses", possesses,
+            "--domain",       std::to_string(domain_), "--lease-ms", "500", "--resend-ms", "500",
+            "--state-dir",    state_dir()};
+  }
+#ifdef CADRE_SYSTEM_WATCH
+  // cadre-system-watch: prints the replicas' statuses and the acks (system_watch.cpp).
+  Child& spawn_watch(const std::string& name) {
+    return spawn(name, {CADRE_SYSTEM_WATCH, "--domain", std::to_string(domain_)});
+  }
+#endif
 
-  // Polls every child's stdout until `done` holds or kWait passes.
-  bool wait_for(const std::function<bool()>& done) {
-    const auto until = std::chrono::steady_clock::now() + kWait;
+  // Polls every child's stdout until `done` holds or `bound` passes.
+  bool wait_for(const std::function<bool()>& done, std::chrono::milliseconds bound = kWait) {
+    const auto until = std::chrono::steady_clock::now() + bound;
     while (true) {
-      for (auto& c : children_) c->pump();
+      pump_all();
       if (done()) return true;
       if (std::chrono::steady_clock::now() > until) return false;
       std::this_thread::sleep_for(50ms);
     }
+  }
+  void pump_all() {
+    for (auto& c : children_) c->pump();
   }
 
   std::string dir_;
@@ -297,5 +335,190 @@ inline bool one_epoch_at_a_time(const Child& agent, std::string* why) {
 }
 
 inline std::uint64_t the_one(const std::set<std::uint64_t>& s) { return s.size() == 1 ? *s.begin() : 0; }
+
+// --- cadre-system-watch's lines (system_watch.cpp) ---------------------------------------------
+
+// One line: `T kind key=value key=value ...`.
+struct WatchLine {
+  std::int64_t t = 0;
+  std::string kind;
+  std::map<std::string, std::string> kv;
+  [[nodiscard]] std::string str(const std::string& k) const {
+    auto it = kv.find(k);
+    return it == kv.end() ? std::string{} : it->second;
+  }
+  [[nodiscard]] std::uint64_t num(const std::string& k) const {
+    auto it = kv.find(k);
+    return it == kv.end() ? 0 : std::strtoull(it->second.c_str(), nullptr, 10);
+  }
+};
+
+inline std::optional<WatchLine> parse_watch_line(const std::string& line) {
+  std::istringstream in{line};
+  WatchLine l;
+  if (!(in >> l.t >> l.kind)) return std::nullopt;
+  for (std::string word; in >> word;) {
+    const auto eq = word.find('=');
+    if (eq != std::string::npos) l.kv[word.substr(0, eq)] = word.substr(eq + 1);
+  }
+  return l;
+}
+
+inline std::vector<WatchLine> watch_lines(const Child& w, const std::string& kind, std::size_t from = 0) {
+  std::vector<WatchLine> out;
+  const auto& ls = w.lines();
+  for (std::size_t i = from; i < ls.size(); ++i) {
+    if (auto l = parse_watch_line(ls[i]); l && l->kind == kind) out.push_back(std::move(*l));
+  }
+  return out;
+}
+
+// A replica's status as the watch took it.
+struct Status {
+  std::int64_t t = 0;
+  std::string replica;
+  std::uint64_t pub = 0;  // the status writer: a restarted replica has a new one
+  std::uint64_t term = 0;
+  bool primary = false;
+  std::string leader;  // "-": none known
+  std::uint64_t applied = 0;
+  std::uint64_t commit = 0;
+  std::string state;  // digests, "0000000000000000" until the index stood still 250 ms
+  std::string senders;
+};
+
+inline Status to_status(const WatchLine& l) {
+  return Status{l.t, l.str("replica"), l.num("pub"), l.num("term"), l.num("primary") == 1, l.str("leader"),
+                l.num("applied"), l.num("commit"), l.str("state"), l.str("senders")};
+}
+
+inline std::vector<Status> statuses(const Child& w, std::size_t from = 0) {
+  std::vector<Status> out;
+  for (const auto& l : watch_lines(w, "status", from)) out.push_back(to_status(l));
+  return out;
+}
+
+// The newest status of each replica whose writer is still there (a `status-gone` of the same
+// writer removes it).
+inline std::map<std::string, Status> latest(const Child& w) {
+  std::map<std::string, Status> out;
+  for (const auto& line : w.lines()) {
+    auto l = parse_watch_line(line);
+    if (!l) continue;
+    if (l->kind == "status") {
+      out[l->str("replica")] = to_status(*l);
+    } else if (l->kind == "status-gone") {
+      auto it = out.find(l->str("replica"));
+      if (it != out.end() && it->second.pub == l->num("pub")) out.erase(it);
+    }
+  }
+  return out;
+}
+
+// The leader now: among the replicas' newest statuses, one that says it is the leader and
+// publishes, of the highest such term; none if there is none (or `among` does not name it).
+inline std::optional<Status> leader_of(const Child& w, const std::set<std::string>& among = {}) {
+  std::optional<Status> best;
+  for (const auto& [id, s] : latest(w)) {
+    if (!s.primary || (!among.empty() && !among.contains(id))) continue;
+    if (!best || s.term > best->term) best = s;
+  }
+  return best;
+}
+
+// Every replica of `ids` has a newest status of the same term, the same leader (`leader`, when
+// not empty), the same commit index and the same applied index (at least `min_index`). (applied
+// can stay below commit: a barrier or configuration entry does not reach the state.)
+inline bool agree(const Child& w, const std::vector<std::string>& ids, const std::string& leader = {},
+                  std::uint64_t min_index = 0) {
+  const auto now = latest(w);
+  std::optional<Status> first;
+  for (const auto& id : ids) {
+    auto it = now.find(id);
+    if (it == now.end()) return false;
+    const Status& s = it->second;
+    if (!leader.empty() && s.leader != leader) return false;
+    if (s.applied < min_index || s.leader == "-") return false;
+    if (!first) {
+      first = s;
+    } else if (s.term != first->term || s.leader != first->leader || s.applied != first->applied ||
+               s.commit != first->commit) {
+      return false;
+    }
+  }
+  return first.has_value();
+}
+
+// An ack as the watch took it (only the owning, i.e. newest-term, writer's reach a reader).
+struct AckSeen {
+  std::int64_t t = 0;
+  std::string source;
+  std::uint64_t incarnation = 0;
+  std::uint64_t applied = 0;
+  std::uint64_t term = 0;
+  std::string replica;
+};
+
+inline std::vector<AckSeen> acks_seen(const Child& w, std::size_t from = 0) {
+  std::vector<AckSeen> out;
+  for (const auto& l : watch_lines(w, "ack", from)) {
+    out.push_back(AckSeen{l.t, l.str("source"), l.num("inc"), l.num("applied"), l.num("term"), l.str("replica")});
+  }
+  return out;
+}
+
+// Terms never go backwards: each replica process (status writer) reports non-decreasing terms,
+// and each leadership that begins (a replica first says it leads a term) is of a higher term
+// than every one before it (a stale leader repeating its old term is not a new one). Empty when
+// that holds, else why.
+inline std::string terms_go_forward(const Child& w) {
+  std::map<std::uint64_t, std::uint64_t> by_writer;  // pub -> last term
+  std::set<std::pair<std::string, std::uint64_t>> leaderships;
+  std::uint64_t led = 0;
+  std::string led_by;
+  for (const Status& s : statuses(w)) {
+    auto [it, fresh] = by_writer.emplace(s.pub, s.term);
+    if (!fresh) {
+      if (s.term < it->second) {
+        return fmt::format("replica {} (writer {}) went from term {} back to {}", s.replica, s.pub, it->second, s.term);
+      }
+      it->second = s.term;
+    }
+    if (s.primary && leaderships.emplace(s.replica, s.term).second) {
+      if (s.term <= led) {
+        return fmt::format("replica {} began to lead term {} after {} led term {}", s.replica, s.term, led_by, led);
+      }
+      led = s.term;
+      led_by = s.replica;
+    }
+  }
+  return {};
+}
+
+// An acknowledged watermark is never lost: for each sender incarnation, the highest watermark
+// acked in a term is at least the highest acked in every lower term. (Per term, not per sample:
+// a leader that applies entries of earlier terms at the start of its own writes an ack for each,
+// so within one step its acks can rise from below what an earlier leader acked; the test agents
+// ignore such lower acks. A lost input would keep the new term's watermark below for good, since
+// a sender resends only what was not acked.) Empty when that holds, else why.
+inline std::string acks_never_go_back(const Child& w) {
+  std::map<std::pair<std::string, std::uint64_t>, std::map<std::uint64_t, std::uint64_t>> best;  // -> term -> max
+  for (const AckSeen& a : acks_seen(w)) {
+    auto& m = best[{a.source, a.incarnation}][a.term];
+    m = std::max(m, a.applied);
+  }
+  for (const auto& [sender, terms] : best) {
+    std::uint64_t before = 0, before_term = 0;
+    for (const auto& [term, applied] : terms) {
+      if (applied < before) {
+        return fmt::format("{} (incarnation {}): acked {} in term {}, but at most {} in term {}", sender.first,
+                           sender.second, before, before_term, applied, term);
+      }
+      before = applied;
+      before_term = term;
+    }
+  }
+  return {};
+}
 
 }  // namespace cadre::system_test

@@ -1,7 +1,8 @@
 // System tier: the IED team in simulation, every program unchanged. cadre-sim runs the lab world
 // (config/worlds/ied-lab.yaml: five P3-ATs, two IEDs, two inert look-alikes); one cadre-bridge per
 // robot drives its emulated base over TCP, its CAN nodes and camera over cadre-sim's sockets;
-// cadre-reorgd organizes them; a test agent stands in for the operator's laptop.
+// cadre-reorgd (one replica, `--replicas r1`) organizes them; a test agent stands in for the
+// operator's laptop.
 //  1. `monitor` the 20 x 20 m area: the defuser (a Laptop type too: it divides areas) splits it
 //     into one area per patroller, each patroller starts patrolling its own.
 //  2. A patroller's camera finds an object and it raises `identify`; the identification goal is
@@ -48,9 +49,7 @@ TEST_F(ReorgdSystemTest, TheIedTeamInSimulationDividesPatrolsIdentifiesAndReorga
   ASSERT_TRUE(wait_for([&] {
     return std::any_of(sim.lines().begin(), sim.lines().end(), [](const std::string& l) { return l.rfind("ready", 0) == 0; });
   })) << "cadre-sim did not get ready";
-  Child& reorgd = spawn("reorgd", {CADRE_REORGD, "--org", org, "--replica-id", "r1", "--strength", "10", "--journal",
-                                   dir_ + "/r1.db", "--domain", std::to_string(domain_), "--lease-ms", "1000",
-                                   "--grace-ms", "300"});
+  Child& reorgd = spawn("reorgd", reorgd_args("r1", "r1", dir_ + "/r1.db", {"--lease-ms", "1000"}));
   struct Robot {
     std::string id, config, start;
     std::vector<std::string> devices;
@@ -74,7 +73,8 @@ TEST_F(ReorgdSystemTest, TheIedTeamInSimulationDividesPatrolsIdentifiesAndReorga
   }
   Child& laptop = spawn("laptop", {CADRE_TEST_AGENT, "--id", "laptop", "--types", "Laptop", "--possesses",
                                    "Communication=1,UserInterface=1,HumanIdentificationDisplay=1", "--domain",
-                                   std::to_string(domain_), "--lease-ms", "1000", "--resend-ms", "500"});
+                                   std::to_string(domain_), "--lease-ms", "1000", "--resend-ms", "500",
+                                   "--state-dir", state_dir()});
   for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
   (void)reorgd;
 
@@ -145,7 +145,7 @@ TEST_F(ReorgdSystemTest, TheIedTeamInSimulationDividesPatrolsIdentifiesAndReorga
 
 // The whole chain of goals on a small world (test/system/data/dispose-world.yaml): monitor,
 // divide, patrol, identify, machine identification, defuse, and the IED carried into the safe
-// zone (cadre-sim reports it disposed), with three replicas.
+// zone (cadre-sim reports it disposed), with three replicas (a Raft cluster of three).
 TEST_F(ReorgdSystemTest, AnIedIsFoundIdentifiedAndCarriedIntoTheSafeZoneThroughTheWholeChainOfGoals) {
   const std::string src = CADRE_SOURCE_DIR;
   const std::string org = src + "/config/organizations/ied.yaml";
@@ -156,10 +156,7 @@ TEST_F(ReorgdSystemTest, AnIedIsFoundIdentifiedAndCarriedIntoTheSafeZoneThroughT
   ASSERT_TRUE(wait_for([&] {
     return std::any_of(sim.lines().begin(), sim.lines().end(), [](const std::string& l) { return l.rfind("ready", 0) == 0; });
   })) << "cadre-sim did not get ready";
-  for (const auto& [id, strength] : std::vector<std::pair<std::string, int>>{{"r1", 30}, {"r2", 20}, {"r3", 10}}) {
-    spawn(id, {CADRE_REORGD, "--org", org, "--replica-id", id, "--strength", std::to_string(strength), "--journal",
-               dir_ + "/" + id + ".db", "--domain", std::to_string(domain_), "--lease-ms", "1000", "--grace-ms", "500"});
-  }
+  for (const char* id : {"r1", "r2", "r3"}) spawn_replica(id, id, {"--lease-ms", "1000"});
   struct Robot {
     std::string id, config, start;
     std::vector<std::string> devices;
@@ -182,7 +179,8 @@ TEST_F(ReorgdSystemTest, AnIedIsFoundIdentifiedAndCarriedIntoTheSafeZoneThroughT
   }
   Child& laptop = spawn("laptop", {CADRE_TEST_AGENT, "--id", "laptop", "--types", "Laptop", "--possesses",
                                    "Communication=1,UserInterface=1,HumanIdentificationDisplay=1", "--domain",
-                                   std::to_string(domain_), "--lease-ms", "1000", "--resend-ms", "500"});
+                                   std::to_string(domain_), "--lease-ms", "1000", "--resend-ms", "500",
+                                   "--state-dir", state_dir()});
   for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
   ASSERT_TRUE(wait_for([&] { return logged(*bridges["patroller-1"], "SuspiciousObjectDetection=1.00"); }));
   ASSERT_TRUE(wait_for([&] { return the_one(laptop.held_of("InteractWithUser")) != 0; }));
