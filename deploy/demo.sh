@@ -2,8 +2,8 @@
 # Sets up a fresh Debian 12 machine (deploy/bootstrap.sh), builds cadre and runs the main job:
 # the paper's IED team through its two experiments with cadre-plan (section 5's lab run and
 # Figure 7's eleven-robot simulation), then the same team live in simulation (deploy/sim-team.sh:
-# cadre-sim, three cadre-reorgd replicas, five cadre-bridges; a patroller and then the primary
-# replica are killed on the way). Usage: deploy/demo.sh [--json] [SECONDS of live simulation, 300]
+# cadre-sim, three cadre-reorgd replicas in one Raft cluster, five cadre-bridges; a patroller and
+# then the leader replica are killed on the way). Usage: deploy/demo.sh [--json] [SECONDS of live simulation, 300]
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 extra=()

@@ -3,7 +3,8 @@
 # replicas, one cadre-bridge per robot and a stand-in for the operator's laptop, all on the
 # loopback DDS config. The operator asks to monitor the area; the team divides it, patrols,
 # identifies what the cameras find and carries IEDs to the safe zone. Part-way through a
-# patroller is killed (kill -9) and then the primary replica: the team reorganizes each time.
+# patroller is killed (kill -9) and then the leader replica (the Raft leader; the other two elect a
+# new one): the team reorganizes each time.
 # Prints one line per thing that happens; ends when an IED is in the safe zone or after SECONDS.
 # Usage: deploy/sim-team.sh [SECONDS] (default 300). Measured (load average 5, 20:53): the first IED
 # found at 50-90 s, identified as an IED at 88 s, carried towards the safe zone from then on and
@@ -40,15 +41,26 @@ sleep 100000 > "$dir/laptop.in" & pids+=($!)
 until grep -q '^ready' "$dir/sim.out" 2>/dev/null; do sleep 0.2; done
 say "cadre-sim: world ied-lab (20 x 20 m, 2 IEDs, 2 inert look-alikes), 5 robots; logs in $dir"
 
+# Three replicas: one Raft cluster (r1, r2, r3), each with its own journal.
 declare -A replica_pid
-for r in r1:30 r2:20 r3:10; do
-  id=${r%%:*}
-  "$build/services/reorg/app/cadre-reorgd" --org "$org" --replica-id "$id" --strength "${r#*:}" \
-    --journal "$dir/$id.db" --domain "$domain" --grace-ms 500 2> "$dir/$id.err" & pids+=($!)
+for id in r1 r2 r3; do
+  "$build/services/reorg/app/cadre-reorgd" --org "$org" --replica-id "$id" --replicas r1,r2,r3 \
+    --journal "$dir/$id.db" --domain "$domain" 2> "$dir/$id.err" & pids+=($!)
   replica_pid[$id]=$!
   disown $!
-  follow "$id" "$dir/$id.err" 'primary now|steps down|notice (agent_lost|unassignable)'
+  follow "$id" "$dir/$id.err" 'is leader in term|no longer leader|installed a snapshot|notice (agent_lost|unassignable)'
 done
+# The replica that leads now: the one that logged the highest "is leader in term N" and still
+# runs; prints "ID TERM", or nothing when none did.
+leader() {
+  local best="" term=0 id t
+  for id in r1 r2 r3; do
+    kill -0 "${replica_pid[$id]}" 2>/dev/null || continue
+    t=$(sed -n 's/^replica [^ ]* is leader in term \([0-9]*\).*/\1/p' "$dir/$id.err" | tail -n 1)
+    if [ -n "$t" ] && (( t > term )); then best=$id term=$t; fi
+  done
+  if [ -n "$best" ]; then echo "$best $term"; fi
+}
 
 declare -A bridge_pid
 i=0
@@ -70,7 +82,7 @@ for r in patroller-1:patroller:1 patroller-2:patroller:2 patroller-3:patroller:3
 done
 "$build/robot_bridge/test_agent/cadre-test-agent" --id laptop --types Laptop \
   --possesses Communication=1,UserInterface=1,HumanIdentificationDisplay=1 --domain "$domain" \
-  < "$dir/laptop.in" > "$dir/laptop.out" 2> "$dir/laptop.err" & pids+=($!)
+  --state-dir "$dir/state" < "$dir/laptop.in" > "$dir/laptop.out" 2> "$dir/laptop.err" & pids+=($!)
 
 until grep -q 'InteractWithUser' "$dir/laptop.out" 2>/dev/null; do sleep 0.2; done
 # The area divider counts the patrollers whose cameras work: wait (at most 20 s) until all do.
@@ -97,11 +109,13 @@ while (( $(date +%s) - t0 < seconds )); do
     say "fault: kill -9 patroller-2's bridge"; kill -9 "${bridge_pid[patroller-2]}"; killed_patroller=true
   fi
   if ! $killed_primary && (( elapsed >= seconds / 2 )); then
-    epoch=$(awk '/^epoch/ {e=$2} END {print e}' "$dir/laptop.out")
-    slot=$(( epoch % 1024 ))
-    for r in r1:30 r2:20 r3:10; do
-      if [ "${r#*:}" = "$slot" ]; then say "fault: kill -9 the primary replica ${r%%:*} (epoch $epoch)"; kill -9 "${replica_pid[${r%%:*}]}"; fi
-    done
+    id="" term=""
+    read -r id term < <(leader) || true
+    if [ -n "$id" ]; then
+      say "fault: kill -9 the leader replica $id (term $term)"; kill -9 "${replica_pid[$id]}"
+    else
+      say "fault: no leader to kill"
+    fi
     killed_primary=true
   fi
   if grep -q '"state":"disposed"' <(tail -n 1 "$dir/sim.out"); then say "an IED is in the safe zone"; break; fi
