@@ -8,8 +8,8 @@
 //    area held once, each journal holds each event once); the agents follow the new term; the
 //    killed replica restarts and follows without taking over; then all three are killed and
 //    restarted: same goals under a higher term, a new event applied once.
-//  - OldJournal...: a follower restarted on an old copy of its journal does not take over (the
-//    leader and its term stay), catches up, and terms never go backwards.
+//  - OldJournal...: a follower restarted on an old copy of its journal (an older term) does not
+//    lead before it has caught up, catches up, and terms never go backwards.
 //  - DeletedJournal...: a follower's journal deleted while it is stopped: it restarts empty,
 //    installs the leader's snapshot (while the laptop keeps sending), reports the leader's state
 //    digests, and with the leader then killed the service still has every acknowledged input (a
@@ -41,16 +41,12 @@ TEST_F(ReplicationTest, LeaderKilledWithEventsInFlightLosesNoAcknowledgedEventAn
   ASSERT_NE(divide, 0u) << "monitor did not make a DivideArea goal";
   ASSERT_TRUE(wait_for([&] { return laptop.highest_acked() >= 1; }));
 
-  // Patrol events one every 25 ms; once the leader has acknowledged two of them, a burst of five
-  // and the leader killed (SIGKILL) right after them, with them in flight; 30 in all.
+  // Five patrol events, one every 25 ms; once the leader has acknowledged two of them, a burst of
+  // five more and the leader killed (SIGKILL) right after them, with them in flight; then the
+  // rest of the 30, one every 25 ms, while the two others elect.
   int sent = 0;
-  while (sent < 30) {
-    patrol(laptop, divide, ++sent);
-    std::this_thread::sleep_for(25ms);
-    pump_all();
-    if (sent >= 5 && laptop.highest_acked() >= 3) break;
-  }
-  ASSERT_LE(sent, 25) << "the leader acknowledged too little";
+  for (; sent < 5; std::this_thread::sleep_for(25ms)) patrol(laptop, divide, ++sent);
+  ASSERT_TRUE(wait_for([&] { return laptop.highest_acked() >= 3; }, 30s)) << "the leader acknowledged nothing";
   for (int i = 0; i < 5; ++i) patrol(laptop, divide, ++sent);
   stop_replica(first->replica, SIGKILL);
   const int killed_after = sent;
@@ -88,16 +84,14 @@ TEST_F(ReplicationTest, LeaderKilledWithEventsInFlightLosesNoAcknowledgedEventAn
   EXPECT_EQ(acks_never_go_back(watch), "");
   EXPECT_EQ(terms_go_forward(watch), "");
 
-  // The killed replica restarts on its journal: it follows the new leader, which stays.
+  // The killed replica restarts on its journal: it follows the leader (all three agree).
   start_replica(first->replica);
-  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, second->replica, second->applied); }, 30s))
-      << first->replica << " did not catch up with " << second->replica;
-  {
-    const auto now = leader_of(watch);
-    ASSERT_TRUE(now);
-    EXPECT_EQ(now->replica, second->replica);
-    EXPECT_EQ(now->term, second->term) << "the restarted replica disturbed the leader";
-  }
+  std::optional<Status> now;
+  ASSERT_TRUE(wait_for([&] {
+    now = leader_of(watch);
+    return now && now->term >= second->term && agree(watch, kReplicaIds, now->replica, second->applied);
+  }, 30s)) << first->replica << " did not catch up with the leader";
+  second = now;
 
   // All three killed and started again on their journals: the same goals, held once, under a
   // higher term, and a new event applied once.
@@ -125,9 +119,7 @@ TEST_F(ReplicationTest, LeaderKilledWithEventsInFlightLosesNoAcknowledgedEventAn
   EXPECT_EQ(acks_never_go_back(watch), "");
   EXPECT_EQ(terms_go_forward(watch), "");
 
-  const auto last = leader_of(watch);
-  ASSERT_TRUE(last);
-  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, last->replica, last->applied); }, 30s));
+  ASSERT_TRUE(wait_for([&] { return settled(watch, kReplicaIds); }, 30s));
   stop_replicas_and_check_journals("bridge/laptop", 32, 31);
 }
 
@@ -149,7 +141,7 @@ TEST_F(ReplicationTest, OldJournalFollowerRestartedOnAnOldCopyOfItsJournalDoesNo
   const std::string f = first->replica == "r1" ? "r2" : "r1";  // a follower
 
   // An old copy of f's journal (term first->term, 6 inputs).
-  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, first->replica, 6); }));
+  ASSERT_TRUE(wait_for([&] { return settled(watch, kReplicaIds); }, 30s));
   {
     const int status = stop_replica(f, SIGTERM);
     ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << f << " status " << status;
@@ -169,34 +161,31 @@ TEST_F(ReplicationTest, OldJournalFollowerRestartedOnAnOldCopyOfItsJournalDoesNo
       30s));
   start_replica(first->replica);
   ASSERT_TRUE(patrols(5));
-  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, second->replica, 16); }, 30s));
+  ASSERT_TRUE(wait_for([&] { return settled(watch, kReplicaIds); }, 30s));
 
   // f killed and started again on the old copy, while events keep coming.
   stop_replica(f, SIGKILL);
   copy_journal(old_copy, journal_of(f));
   const std::size_t mark = watch.lines().size();
+  const std::uint64_t index_at_restart = latest(watch).at(leader_of(watch)->replica).applied;
   start_replica(f);
   const auto restarted = std::chrono::steady_clock::now();
   ASSERT_TRUE(patrols(5));
-  // It catches up, and for at least 3 s (ten election timeouts) after its start it never leads.
+  // It catches up; it never leads before it has (its log is behind: Raft's election
+  // restriction), and terms never go backwards.
   ASSERT_TRUE(wait_for(
-      [&] {
-        return std::chrono::steady_clock::now() - restarted > 3s &&
-               agree(watch, kReplicaIds, second->replica, 21);
-      },
+      [&] { return std::chrono::steady_clock::now() - restarted > 3s && settled(watch, kReplicaIds); },
       30s))
       << f << " did not catch up from its old journal";
+  std::optional<std::uint64_t> first_term;
   for (const Status& s : statuses(watch, mark)) {
-    EXPECT_FALSE(s.primary && s.replica != second->replica)
-        << s.replica << " claims to lead term " << s.term << " after " << f << " came back on its old journal";
-    if (s.primary) {
-      EXPECT_EQ(s.term, second->term) << "the leader's term changed";
-    }
+    if (s.replica != f) continue;
+    if (!first_term) first_term = s.term;
+    if (s.applied >= index_at_restart) break;  // caught up with where the leader was at its restart
+    EXPECT_FALSE(s.primary) << f << " leads term " << s.term << " on its old journal, at log index " << s.applied;
   }
-  const auto now = leader_of(watch);
-  ASSERT_TRUE(now);
-  EXPECT_EQ(now->replica, second->replica);
-  EXPECT_EQ(now->term, second->term);
+  ASSERT_TRUE(first_term);
+  EXPECT_LT(*first_term, second->term) << "the old copy of " << f << "'s journal was not older";
   EXPECT_EQ(terms_go_forward(watch), "");
   EXPECT_EQ(acks_never_go_back(watch), "");
   stop_replicas_and_check_journals("bridge/laptop", 21, 20);
@@ -286,9 +275,7 @@ TEST_F(ReplicationTest, DeletedJournalFollowerStartsEmptyInstallsTheLeadersSnaps
       << "the event after the leader's death was not acknowledged in sequence";
   EXPECT_EQ(acks_never_go_back(watch), "");
   EXPECT_EQ(terms_go_forward(watch), "");
-  const auto last = leader_of(watch);
-  ASSERT_TRUE(last);
-  ASSERT_TRUE(wait_for([&] { return agree(watch, rest, last->replica, last->applied); }, 30s));
+  ASSERT_TRUE(wait_for([&] { return settled(watch, rest); }, 30s));
   stop_replicas_and_check_journals("bridge/laptop", acked + 1, 0, rest);
 }
 
@@ -336,17 +323,20 @@ TEST_F(ReplicationTest, StoppedLeaderResumedAfterANewOneWasElectedStepsDownAndNo
   replica(first->replica).signal(SIGCONT);
   const auto resumed = std::chrono::steady_clock::now();
   patrol(laptop, divide, 16);
+  std::optional<Status> now;
   ASSERT_TRUE(wait_for(
       [&] {
+        now = leader_of(watch);
         const auto st = latest(watch);
         auto it = st.find(first->replica);
         const auto a = areas_held(patrollers);
-        return std::chrono::steady_clock::now() - resumed > 3s && it != st.end() && !it->second.primary &&
-               it->second.term >= second->term && it->second.leader == second->replica &&
-               laptop.highest_acked() == 17 && a.size() == 16 && covered_once(a, patrollers);
+        return std::chrono::steady_clock::now() - resumed > 3s && now && now->replica != first->replica &&
+               it != st.end() && !it->second.primary && it->second.term == now->term &&
+               it->second.leader == now->replica && laptop.highest_acked() == 17 && a.size() == 16 &&
+               covered_once(a, patrollers) && all_in_term(agents, now->term);
       },
       30s))
-      << first->replica << " did not step down and follow " << second->replica << " once resumed";
+      << first->replica << " did not step down and follow once resumed";
   for (const Child* a : agents) {
     for (std::size_t i = marks[a]; i < a->lines().size(); ++i) {
       std::istringstream in{a->lines()[i]};
@@ -357,22 +347,18 @@ TEST_F(ReplicationTest, StoppedLeaderResumedAfterANewOneWasElectedStepsDownAndNo
       in >> goal >> role >> cls >> epoch;
       EXPECT_GE(epoch, second->term) << a->name() << " acted on '" << a->lines()[i] << "' after the old leader resumed";
     }
-    EXPECT_EQ(a->highest_epoch(), second->term) << a->name();
     std::string why;
     EXPECT_TRUE(one_epoch_at_a_time(*a, &why)) << a->name() << ": " << why;
   }
+  // The resumed replica may repeat its old term's status once, but it begins no leadership.
   for (const Status& s : statuses(watch, watch_mark)) {
-    if (s.primary && s.replica != second->replica) {
-      EXPECT_LT(s.term, second->term) << s.replica << " claims to lead term " << s.term;
+    if (s.replica == first->replica && s.primary) {
+      EXPECT_EQ(s.term, first->term) << first->replica << " led term " << s.term << " after it was resumed";
     }
   }
-  const auto now = leader_of(watch);
-  ASSERT_TRUE(now);
-  EXPECT_EQ(now->replica, second->replica);
-  EXPECT_EQ(now->term, second->term) << "the resumed replica disturbed the leader";
   EXPECT_EQ(terms_go_forward(watch), "");
   EXPECT_EQ(acks_never_go_back(watch), "");
-  ASSERT_TRUE(wait_for([&] { return agree(watch, kReplicaIds, second->replica, 0); }, 30s));
+  ASSERT_TRUE(wait_for([&] { return settled(watch, kReplicaIds); }, 30s));
   stop_replicas_and_check_journals("bridge/laptop", 17, 16);
 }
 

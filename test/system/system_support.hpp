@@ -449,6 +449,22 @@ inline bool agree(const Child& w, const std::vector<std::string>& ids, const std
   return first.has_value();
 }
 
+// agree() and quiet: every replica of `ids` reports the same nonzero state and sender digests,
+// which a replica computes only once its applied index has stood still 250 ms. So each one has
+// applied everything the leader has, and nothing is in flight: the moment to stop them all and
+// compare their journals.
+inline bool settled(const Child& w, const std::vector<std::string>& ids) {
+  if (!agree(w, ids)) return false;
+  const auto now = latest(w);
+  const Status& first = now.at(ids.front());
+  if (first.state.empty() || first.state == "0000000000000000") return false;
+  for (const auto& id : ids) {
+    const Status& s = now.at(id);
+    if (s.state != first.state || s.senders != first.senders) return false;
+  }
+  return true;
+}
+
 // An ack as the watch took it (only the owning, i.e. newest-term, writer's reach a reader).
 struct AckSeen {
   std::int64_t t = 0;
