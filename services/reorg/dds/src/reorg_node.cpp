@@ -428,10 +428,10 @@ Result<void> ReorgNode::Impl::take_inputs(raft::ReplicaOutput& out) {
       if constexpr (std::is_same_v<std::decay_t<decltype(*m)>, wire::CommandMessage>) {
         if (wire::is_membership(m->kind)) {
           using M = raft::Replica::Membership;
-          const M what = m->kind == wire::CommandKind::kAddReplica       ? M::kAdd
+          const M change = m->kind == wire::CommandKind::kAddReplica       ? M::kAdd
                          : m->kind == wire::CommandKind::kPromoteReplica ? M::kPromote
                                                                          : M::kRemove;
-          replica->change_membership(wire::to_envelope(*m), what, m->replica, out);
+          replica->change_membership(wire::to_envelope(*m), change, m->replica, out);
           return;
         }
       }
