@@ -1,9 +1,10 @@
 // System-tier support: child processes with piped stdin/stdout (Child), and a fixture that
 // gives each test a temporary directory and its own DDS domain on the loopback config
 // (ReorgdSystemTest: spawn_reorgd for one replica, spawn_replica for one of three, spawn_agent,
-// spawn_watch for cadre-system-watch, wait_for). Waits are bounded and poll the children's
-// stdout; nothing asserts on timing. The watch's lines are parsed by statuses() / acks()
-// (system_watch.cpp has the format); leader_of() and agree() read the Raft cluster from them.
+// wait_for). Waits are bounded and poll the children's stdout; nothing asserts on timing.
+// cadre-system-watch's lines (system_watch.cpp has the format; three_replicas.hpp starts it) are
+// parsed by statuses() / acks_seen(); leader_of(), agree() and settled() read the Raft cluster
+// from them, terms_go_forward() and acks_never_go_back() check it.
 #pragma once
 
 #include <fcntl.h>
@@ -253,12 +254,6 @@ class ReorgdSystemTest : public ::testing::Test {
             "--domain",       std::to_string(domain_), "--lease-ms", "500", "--resend-ms", "500",
             "--state-dir",    state_dir()};
   }
-#ifdef CADRE_SYSTEM_WATCH
-  // cadre-system-watch: prints the replicas' statuses and the acks (system_watch.cpp).
-  Child& spawn_watch(const std::string& name) {
-    return spawn(name, {CADRE_SYSTEM_WATCH, "--domain", std::to_string(domain_)});
-  }
-#endif
 
   // Polls every child's stdout until `done` holds or `bound` passes.
   bool wait_for(const std::function<bool()>& done, std::chrono::milliseconds bound = kWait) {
