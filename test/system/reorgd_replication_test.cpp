@@ -14,9 +14,17 @@
 //    installs the leader's snapshot (while the laptop keeps sending), reports the leader's state
 //    digests, and with the leader then killed the service still has every acknowledged input (a
 //    next event is acked in sequence; the journals hold the laptop's watermark).
+//  - FullDisk...: a follower whose journal is on a full disk (a 1 MiB tmpfs) says so and exits with
+//    code 1; the other two go on acknowledging.
 //  - StoppedLeader...: a SIGSTOPped leader is replaced; resumed, it steps down; no agent acts on
 //    its old term or holds assignments of two terms.
 // Waits are bounded and poll; nothing asserts on timing.
+#include <sys/mount.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+
 #include "three_replicas.hpp"
 
 namespace {
@@ -277,6 +285,96 @@ TEST_F(ReplicationTest, DeletedJournalFollowerStartsEmptyInstallsTheLeadersSnaps
   EXPECT_EQ(terms_go_forward(watch), "");
   ASSERT_TRUE(wait_for([&] { return settled(watch, rest); }, 30s));
   stop_replicas_and_check_journals("bridge/laptop", acked + 1, 0, rest);
+}
+
+// A tmpfs mounted for one test, unmounted (lazily: a process may still hold it) by the destructor.
+class Tmpfs {
+ public:
+  Tmpfs(std::string path, const std::string& size) : path_(std::move(path)) {
+    std::filesystem::create_directories(path_);
+    const std::string opts = "size=" + size + ",mode=0755";
+    if (::mount("cadre-test", path_.c_str(), "tmpfs", 0, opts.c_str()) == 0) {
+      mounted_ = true;
+    } else {
+      why_ = fmt::format("cannot mount a tmpfs on {}: {}", path_, std::strerror(errno));
+    }
+  }
+  Tmpfs(const Tmpfs&) = delete;
+  Tmpfs& operator=(const Tmpfs&) = delete;
+  ~Tmpfs() {
+    if (mounted_) (void)::umount2(path_.c_str(), MNT_DETACH);
+  }
+  [[nodiscard]] const std::string& why() const { return why_; }
+  // Writes a file until the file system is full; the bytes written.
+  std::size_t fill() const {
+    std::ofstream f{path_ + "/filler", std::ios::binary};
+    const std::string chunk(4096, 'x');
+    std::size_t n = 0;
+    while (f.write(chunk.data(), static_cast<std::streamsize>(chunk.size())) && f.flush()) n += chunk.size();
+    return n;
+  }
+
+ private:
+  std::string path_;
+  bool mounted_ = false;
+  std::string why_;
+};
+
+TEST_F(ReplicationTest, FullDiskFollowerExitsWithCodeOneAndTheOthersGoOn) {
+  Tmpfs disk{dir_ + "/small", "1m"};
+  if (!disk.why().empty()) GTEST_SKIP() << disk.why();
+  Child& watch = start_watch();
+  for (const auto& id : kReplicaIds) start_replica(id);
+  Child& laptop = start_laptop();
+  for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
+  const auto leader = wait_leader(watch);
+  ASSERT_TRUE(leader);
+  laptop.send("achieved 999999");
+  ASSERT_TRUE(wait_for([&] { return laptop.highest_acked() == 1; }));
+
+  // A follower f moves its journal to the small disk (stopped, copied, restarted there), which
+  // then fills up; events keep coming (each one grows f's write-ahead log).
+  const std::string f = leader->replica == "r1" ? "r2" : "r1";
+  ASSERT_TRUE(wait_for([&] { return settled(watch, kReplicaIds); }, 30s));
+  {
+    const int status = stop_replica(f, SIGTERM);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << f << " status " << status;
+  }
+  copy_journal(journal_of(f), dir_ + "/small/" + f + ".db");
+  journals_[f] = dir_ + "/small/" + f + ".db";
+  Child& full = start_replica(f);
+  laptop.send("achieved 999999");
+  ASSERT_TRUE(wait_for([&] { return laptop.highest_acked() == 2 && agree(watch, kReplicaIds, leader->replica); }, 30s));
+  ASSERT_GT(disk.fill(), 0u);
+  std::uint64_t sent = 2;
+  int status = 0;
+  bool exited = false;
+  const auto until = std::chrono::steady_clock::now() + 20s;
+  while (!exited && std::chrono::steady_clock::now() < until) {
+    laptop.send("achieved 999999");
+    ++sent;
+    std::this_thread::sleep_for(20ms);
+    pump_all();
+    if (::waitpid(full.pid(), &status, WNOHANG) == full.pid()) {
+      full.forget();
+      replica_[f] = nullptr;
+      exited = true;
+    }
+  }
+  // The two others go on: everything is acknowledged.
+  EXPECT_TRUE(wait_for([&] { return laptop.highest_acked() == sent; }, 30s))
+      << "the two others did not go on (" << laptop.highest_acked() << " of " << sent << " acked)";
+  EXPECT_NE(full.stderr_text().find("disk is full"), std::string::npos) << f << " did not say that its disk is full";
+  ASSERT_TRUE(exited) << f << " still runs with its disk full, 20 s and " << sent - 2 << " events after it filled";
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << f << "'s exit status " << status;
+  std::vector<std::string> rest;
+  for (const auto& id : kReplicaIds) {
+    if (id != f) rest.push_back(id);
+  }
+  EXPECT_EQ(acks_never_go_back(watch), "");
+  const auto l = wait_leader(watch, rest);
+  ASSERT_TRUE(l);
+  stop_replicas_and_check_journals("bridge/laptop", sent, 0, rest);
 }
 
 TEST_F(ReplicationTest, StoppedLeaderResumedAfterANewOneWasElectedStepsDownAndNoAgentActsOnItsTerm) {

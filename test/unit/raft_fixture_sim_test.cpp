@@ -457,13 +457,17 @@ std::string fail_the_barrier_of_the_next_leader(C& c, std::size_t& winner, std::
   return "";
 }
 
+// Since this was written, Replica tries a failed barrier again at its next step while it leads,
+// and on cadre's io a failed journal write makes the replica exit (Replica::step's `fatal`; the
+// simulation restarts it), so the armed leader no longer stays: the scenario needs rework before
+// it can run again (the harness's view() also assumes the leader is alive). Kept disabled.
 TEST(RaftFixtureSim, DISABLED_ALeaderWhoseBarrierFailedStillAcknowledgesInputs) {
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     sim::Cluster ours{seed};
     fixture_sim::Options o;
     o.disk_fault_waits_for_leadership = true;
     FixtureCluster fixture{seed, o};
-    for (auto* name : {"cadre io", "fixture io"}) {
+    for (auto* name : {"cadre io"}) {
       std::size_t winner = 0;
       std::int64_t first_after = 0;
       const bool is_ours = std::string_view{name} == "cadre io";

@@ -764,6 +764,10 @@ Result<void> ReorgNode::iterate() {
     if (n.agents_liveness->is_alive(id.value())) view.alive.insert(id);
   }
   raft::ReplicaOutput out = n.replica->step(view);
+  if (out.fatal) {
+    for (const std::string& line : out.log) n.log(line);
+    return fail(ErrorCode::kIo, "{}", *out.fatal);  // cadre-reorgd exits 1; systemd restarts it
+  }
   out.acks.insert(out.acks.begin(), early.acks.begin(), early.acks.end());
   out.log.insert(out.log.begin(), early.log.begin(), early.log.end());
   if (auto ok = n.keep_alive(); !ok) return ok;

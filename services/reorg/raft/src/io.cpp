@@ -178,7 +178,7 @@ struct CadreIo::Impl {
     auto ok = s.store_.set_term(term);
     if (!ok) {
       set_error(io, ok.error());
-      s.note(fmt::format("raft set_term {}: {}", term, ok.error().message));
+      s.failed_write(fmt::format("raft set_term {}: {}", term, ok.error().message));
       return RAFT_IOERR;
     }
     return 0;
@@ -189,7 +189,7 @@ struct CadreIo::Impl {
     auto ok = s.store_.set_vote(server_id);
     if (!ok) {
       set_error(io, ok.error());
-      s.note(fmt::format("raft set_vote {}: {}", server_id, ok.error().message));
+      s.failed_write(fmt::format("raft set_vote {}: {}", server_id, ok.error().message));
       return RAFT_IOERR;
     }
     return 0;
@@ -243,7 +243,7 @@ struct CadreIo::Impl {
       // at the wrong indexes in between.)
       if (auto ok = s.store_.append(s.last_index_ + 1, batch); !ok) {
         set_error(io, ok.error());
-        s.note(fmt::format("raft append of {} entries at {}: {}", n, s.last_index_ + 1, ok.error().message));
+        s.failed_write(fmt::format("raft append of {} entries at {}: {}", n, s.last_index_ + 1, ok.error().message));
         req->cb = nullptr;
         return RAFT_IOERR;
       }
@@ -259,7 +259,7 @@ struct CadreIo::Impl {
     CadreIo& s = self(io);
     if (auto ok = s.store_.truncate(index); !ok) {
       set_error(io, ok.error());
-      s.note(fmt::format("raft truncate {}: {}", index, ok.error().message));
+      s.failed_write(fmt::format("raft truncate {}: {}", index, ok.error().message));
       return RAFT_IOERR;
     }
     s.last_index_ = std::min<std::uint64_t>(s.last_index_, index == 0 ? 0 : index - 1);
@@ -285,7 +285,7 @@ struct CadreIo::Impl {
     int status = 0;
     if (auto ok = s.store_.put_snapshot(stored, trailing); !ok) {
       set_error(io, ok.error());
-      s.note(fmt::format("raft snapshot at {}: {}", snapshot->index, ok.error().message));
+      s.failed_write(fmt::format("raft snapshot at {}: {}", snapshot->index, ok.error().message));
       req->cb = nullptr;
       return RAFT_IOERR;
     }
@@ -353,6 +353,11 @@ CadreIo::~CadreIo() = default;
 
 void CadreIo::note(const std::string& line) const {
   if (log_) log_(line);
+}
+
+void CadreIo::failed_write(const std::string& line) {
+  if (!write_failure_) write_failure_ = line;
+  note(line);
 }
 
 void CadreIo::defer(std::int64_t due_ms, std::function<void(int)> fire) {

@@ -110,6 +110,7 @@ void Replica::follow_leadership(ReplicaOutput& out) {
     intake_.reset();
     notes_.clear();
     changing_ = false;
+    barrier_pending_ = false;
     led_term_ = 0;
     ready_ = false;
     publish_all_pending_ = false;
@@ -127,17 +128,29 @@ void Replica::follow_leadership(ReplicaOutput& out) {
   out.became_leader = true;
   out.log.push_back(fmt::format("replica {} is leader in term {} (log index {}, applied {})", config_.consensus.name,
                                 term, consensus_->last_index(), consensus_->last_applied()));
-  // Everything committed before this term is applied once this barrier is: then publish.
+  barrier(out);
+}
+
+// Everything committed before this term is applied once this barrier is: then it publishes. A
+// barrier that fails (its entry could not be written) is tried again at the next step while this
+// replica still leads the term: a leader that never became ready would acknowledge nothing.
+void Replica::barrier(ReplicaOutput& out) {
+  const std::uint64_t term = led_term_;
+  barrier_pending_ = true;
   auto ok = consensus_->barrier([this, term](Result<std::uint64_t> r) {
     if (led_term_ != term) return;
+    barrier_pending_ = false;
     if (!r) {
-      pending_log_.push_back(fmt::format("barrier of term {}: {}", term, r.error().message));
+      pending_log_.push_back(fmt::format("barrier of term {}: {}; trying again", term, r.error().message));
       return;
     }
     ready_ = true;
     publish_all_pending_ = true;
   });
-  if (!ok) out.log.push_back(fmt::format("barrier of term {}: {}", term, ok.error().message));
+  if (!ok) {
+    barrier_pending_ = false;
+    out.log.push_back(fmt::format("barrier of term {}: {}; trying again", term, ok.error().message));
+  }
 }
 
 std::vector<Envelope> Replica::observe(const AgentView& agents) {
@@ -230,6 +243,7 @@ ReplicaOutput Replica::step(const AgentView& agents) {
   ReplicaOutput out;
   consensus_->step();
   follow_leadership(out);
+  if (led_term_ != 0 && !ready_ && !barrier_pending_ && consensus_->is_leader()) barrier(out);
   drain(out);
   propose(agents, out);
   consensus_->step();  // what the proposals made due at once (their sends)
@@ -242,6 +256,8 @@ ReplicaOutput Replica::step(const AgentView& agents) {
   if (consensus_->failed()) {
     out.fatal = fmt::format("raft stopped replica {} after an I/O failure: {}", config_.consensus.name,
                             consensus_->error_message());
+  } else if (const auto& w = consensus_->io().write_failure()) {
+    out.fatal = fmt::format("replica {} could not write its journal: {}", config_.consensus.name, *w);
   }
   return out;
 }

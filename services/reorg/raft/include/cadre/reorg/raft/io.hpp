@@ -69,6 +69,9 @@ class CadreIo {
   [[nodiscard]] bool started() const { return tick_cb_ != nullptr; }
   [[nodiscard]] std::uint64_t rejected() const { return rejected_; }
   [[nodiscard]] std::uint64_t clamped() const { return clamped_; }  // results the clamp lowered
+  // The first write to the store that failed (a full disk, a lost file), if any: the replica
+  // cannot keep what it is sent, so its process exits (Replica reports it as fatal).
+  [[nodiscard]] const std::optional<std::string>& write_failure() const { return write_failure_; }
 
   // Simulation knobs: callbacks of disk operations are held back this long; a stopped io
   // delivers nothing, ticks never and fires no callback (a SIGSTOPped process).
@@ -94,6 +97,7 @@ class CadreIo {
   };
   void defer(std::int64_t due_ms, std::function<void(int)> fire);
   void note(const std::string& line) const;
+  void failed_write(const std::string& line);
 
   raft_io io_{};
   RaftStore& store_;
@@ -113,6 +117,7 @@ class CadreIo {
   // While deliver() hands an AppendEntries to libraft: its sender and prev_log_index + n_entries.
   std::optional<std::pair<std::uint64_t, std::uint64_t>> in_append_entries_;
   std::uint64_t clamped_ = 0;
+  std::optional<std::string> write_failure_;
   bool closing_ = false;
 };
 

@@ -94,6 +94,7 @@ class Replica {
 
  private:
   void follow_leadership(ReplicaOutput& out);
+  void barrier(ReplicaOutput& out);
   void propose(const AgentView& agents, ReplicaOutput& out);
   void drain(ReplicaOutput& out);
   std::vector<Envelope> observe(const AgentView& agents);
@@ -109,6 +110,7 @@ class Replica {
   std::uint64_t led_term_ = 0;  // the term this replica leads (0: it does not)
   bool ready_ = false;          // that term's barrier has applied
   bool publish_all_pending_ = false;
+  bool barrier_pending_ = false;  // this term's barrier is proposed and not yet applied
   std::size_t in_flight_ = 0;
   bool observing_ = false;      // an observation command is in flight
   std::uint64_t observation_seq_ = 0;
