@@ -1,6 +1,6 @@
-# reorgd_bench: the replicated service as processes (agent loss, primary loss, throughput,
-# memory, ddsperf floor); reorgd_load: its load generator. A harness, not a ctest test
-# (test/bench/README.md; numbers in services/reorg/README.md, "Service benchmarks (issue 3)").
+# reorgd_bench: the replicated service (on Raft) as processes (agent loss, leader loss, commit latency, throughput,
+# memory, ddsperf floor, etcd peer); reorgd_load: its load generator. A harness, not a ctest test
+# (test/bench/README.md; dated numbers in test/bench/results/).
 add_executable(reorgd_load ${CMAKE_CURRENT_SOURCE_DIR}/reorgd_load.cpp)
 target_link_libraries(reorgd_load PRIVATE cadre::reorg_dds cadre::dds cadre::idl fmt::fmt)
 cadre_apply_flags(reorgd_load)

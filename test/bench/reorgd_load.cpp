@@ -14,24 +14,35 @@
 //                  senders' events count); after --warmup-s it counts
 //                  acknowledged events for --seconds and prints
 //                  `result kind=K acked=N seconds=S rate=R rejected=K goals=G epoch=E`
+//                  and `latency n=N p50_ms=.. p90_ms=.. p99_ms=.. p999_ms=.. max_ms=..`: per input
+//                  written in the measured seconds, from its first write to the first ack that
+//                  covers it (acks come only after the Raft commit). --rate R paces the inputs at
+//                  about R/s in all (cycle: R/2 patrol events a second and the achieved reports
+//                  they cause; applied, rejected: R patrol events) instead of keeping the window full
+//                  (the window still caps what is in flight).
 //   --mode spread  sends --spread-events events, waits until every one is acknowledged and
 //                  every patroller holds at least one goal (a patroller that joined after they
 //                  were placed gets one more patrol event of its own after 2 s), prints
 //                  `ready agents=N goals=G`, and keeps the agents alive until stdin closes or SIGTERM.
 //   --mode observe announces nothing, sends nothing: prints `T assigned GOAL AGENT EPOCH` and
 //                  `T withdrawn GOAL` (T: steady_clock microseconds, taken as soon as the waitset fires),
-//                  so the harness can time the service without cadre-test-agent's lease/5 poll.
+//                  so the harness can time the service without cadre-test-agent's 20 ms poll.
 // --write-batch on (the default) sets Cyclone's Internal/WriteBatch for this process in --mode
 // rate (its CYCLONEDDS_URI config plus that one setting) and flushes every writer on each pump,
 // so the thousands of events a second travel several to a packet; `off` sends each one alone.
 // The other modes send little and never batch.
+// Incarnation: both senders number their inputs from 1 in --incarnation (default the UTC ms at
+// start, as a bridge does); an ack of another incarnation is ignored, a refusal (min_incarnation)
+// is printed (`refused ...`) and ends the run with exit code 1.
 // Progress lines go to stdout, one per line, flushed: `setup ...`, `second I acked N`, `result ...`.
 // Exit codes: 0 done, 1 DDS failure or timeout, 2 bad flags.
 #include <poll.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -88,6 +99,8 @@ struct Options {
   std::int64_t lease_ms = 500;
   std::int64_t setup_timeout_ms = 30000;
   bool write_batch = true;  // Cyclone Internal/WriteBatch for this process's writers
+  double rate = 0;          // rate mode: inputs/s offered in all; 0 = keep the window full
+  std::uint64_t incarnation = 0;  // 0: the UTC ms at start
 };
 
 bool parse(int argc, char** argv, Options& o) {
@@ -96,7 +109,9 @@ bool parse(int argc, char** argv, Options& o) {
     if (a == "--help" || a == "-h") {
       say("reorgd_load --domain D [--patrollers N] [--mode rate|spread|observe] [--window W] [--seconds S]\n"
           "            [--kind applied|rejected|cycle] [--warmup-s S] [--spread-events K] [--lease-ms L]\n"
-          "            [--write-batch on|off]   (default on: in --mode rate, Cyclone packs this process's writes)");
+          "            [--write-batch on|off]   (default on: in --mode rate, Cyclone packs this process's writes)\n"
+          "            [--rate R]               (rate mode: about R inputs/s in all instead of a full window)\n"
+          "            [--incarnation N]        (default: the UTC ms at start)");
       std::exit(0);
     }
     if (i + 1 >= argc) return false;
@@ -118,15 +133,30 @@ bool parse(int argc, char** argv, Options& o) {
     else if (a == "--spread-events") o.spread_events = static_cast<int>(std::strtol(v, &end, 10));
     else if (a == "--lease-ms") o.lease_ms = std::strtoll(v, &end, 10);
     else if (a == "--setup-timeout-ms") o.setup_timeout_ms = std::strtoll(v, &end, 10);
+    else if (a == "--rate") o.rate = std::strtod(v, &end);
+    else if (a == "--incarnation") o.incarnation = std::strtoull(v, &end, 10);
     else return false;
     if (end == nullptr || *end != '\0') return false;
   }
-  return (o.mode == "rate" || o.mode == "spread" || o.mode == "observe") && (o.kind == "applied" || o.kind == "rejected" || o.kind == "cycle") && o.patrollers >= 0 && o.window >= 1 && o.lease_ms >= 10;
+  return (o.mode == "rate" || o.mode == "spread" || o.mode == "observe") && (o.kind == "applied" || o.kind == "rejected" || o.kind == "cycle") && o.patrollers >= 0 && o.window >= 1 && o.lease_ms >= 10 && o.rate >= 0;
+}
+
+// Nearest-rank percentile of sorted values (0 when empty).
+double rank(const std::vector<double>& sorted, double q) {
+  if (sorted.empty()) return 0.0;
+  const auto k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(sorted.size())));
+  return sorted[std::clamp<std::size_t>(k, 1, sorted.size()) - 1];
 }
 
 class Load {
  public:
-  explicit Load(Options o) : o_(std::move(o)) {}
+  explicit Load(Options o) : o_(std::move(o)) {
+    if (o_.incarnation == 0) {
+      o_.incarnation = static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                      std::chrono::system_clock::now().time_since_epoch())
+                                                      .count());
+    }
+  }
 
   cadre::Result<void> create() {
     cd::ParticipantOptions po;
@@ -157,9 +187,8 @@ class Load {
     LOAD_TRY(acks_topic_, cd::Topic<cadre_Ack>::create(*pp_, cd::kAcksTopic, cadre_Ack_desc, cd::profiles::owned_topic()));
     LOAD_TRY(assignments_reader_, cd::Reader<cadre_Assignment>::create(*pp_, *assignments_topic_));
     LOAD_TRY(acks_reader_, cd::Reader<cadre_Ack>::create(*pp_, *acks_topic_));
-    LOAD_TRY(event_writer_, cd::Writer<cadre_Event>::create(*pp_, *events_topic_, cd::profiles::sender_writer(source_)));
-    LOAD_TRY(achiever_writer_,
-             cd::Writer<cadre_Event>::create(*pp_, *events_topic_, cd::profiles::sender_writer(ach_source_)));
+    LOAD_TRY(lap_.writer, cd::Writer<cadre_Event>::create(*pp_, *events_topic_, cd::profiles::sender_writer(lap_.source)));
+    LOAD_TRY(ach_.writer, cd::Writer<cadre_Event>::create(*pp_, *events_topic_, cd::profiles::sender_writer(ach_.source)));
     LOAD_TRY(waitset_, cd::Waitset::create(*pp_));
     LOAD_TRY(assignments_cond_, cd::ReadCondition::create(assignments_reader_->handle()));
     LOAD_TRY(acks_cond_, cd::ReadCondition::create(acks_reader_->handle()));
@@ -181,6 +210,7 @@ class Load {
       if (!w) return std::unexpected(w.error());
       a.writer.emplace(std::move(*w));
     }
+    say(fmt::format("setup incarnation={}", o_.incarnation));
     return write_states();
   }
 
@@ -191,6 +221,7 @@ class Load {
     if (!fired) return std::unexpected(fired.error());
     take_assignments();
     take_acks();
+    if (refused_) return cadre::fail(cadre::ErrorCode::kConflict, "the service refused incarnation {}", o_.incarnation);
     const std::int64_t t = now_ms();
     if (t - last_assert_ms_ >= o_.lease_ms / 5) {
       if (auto ok = pp_->assert_liveliness(); !ok) return ok;
@@ -199,19 +230,17 @@ class Load {
     if (t - last_state_ms_ >= o_.lease_ms / 2) {
       if (auto ok = write_states(); !ok) return ok;
     }
-    // Resend the oldest unacknowledged events after a second without progress (reliable
-    // transport makes this rare; it covers a replica that joined late).
-    if (!unacked_.empty() && t - last_progress_ms_ > 1000) {
-      for (auto& [seq, s] : unacked_) {
-        if (auto ok = event_writer_->write(*s); !ok) return ok;
+    // Resend the unacknowledged events after a second without progress (reliable transport
+    // makes this rare; it covers a leader that changed). A resent event keeps its first write
+    // time for the latency.
+    for (Sender* s : {&lap_, &ach_}) {
+      if (!s->unacked.empty() && t - s->last_progress_ms > 1000) {
+        for (auto& [seq, p] : s->unacked) {
+          if (auto ok = s->writer->write(*p.sample); !ok) return ok;
+        }
+        s->last_progress_ms = t;
+        ++s->resends;
       }
-      last_progress_ms_ = t;
-    }
-    if (!ach_.unacked.empty() && t - ach_.last_progress_ms > 1000) {
-      for (auto& [seq, s] : ach_.unacked) {
-        if (auto ok = achiever_writer_->write(*s); !ok) return ok;
-      }
-      ach_.last_progress_ms = t;
     }
     flush_writers();
     return {};
@@ -220,8 +249,8 @@ class Load {
   // With --write-batch on, Cyclone keeps each writer's samples in its packet until it is full
   // or flushed: every pump flushes before it waits and before it returns.
   void flush_writers() const {
-    event_writer_->flush();
-    achiever_writer_->flush();
+    lap_.writer->flush();
+    ach_.writer->flush();
     for (const auto& a : agents_) {
       if (a.writer) a.writer->flush();
     }
@@ -229,19 +258,14 @@ class Load {
 
   // cycle: `achieved` for the PatrolAreas the patrollers were assigned, --window in flight.
   cadre::Result<void> send_achieved() {
-    while (!to_achieve_.empty() && static_cast<std::int64_t>(ach_.next_seq - 1 - ach_.acked) < o_.window) {
+    while (!to_achieve_.empty() && ach_.in_flight() < o_.window) {
       const std::uint64_t goal = to_achieve_.front();
       to_achieve_.pop_front();
-      wire::EventMessage m{wire::SenderId{ach_source_}, ach_.next_seq, reorg::GoalAchieved{reorg::GoalId{goal}}};
-      auto sample = wire::to_wire(m);
-      if (auto ok = achiever_writer_->write(*sample); !ok) return ok;
-      if (ach_.unacked.empty()) ach_.last_progress_ms = now_ms();
-      ach_.unacked.emplace(ach_.next_seq, std::move(sample));
-      ++ach_.next_seq;
+      if (auto ok = send(ach_, reorg::GoalAchieved{reorg::GoalId{goal}}); !ok) return ok;
     }
     return {};
   }
-  std::uint64_t total_acked() const { return acked_ + ach_.acked; }
+  std::uint64_t total_acked() const { return lap_.acked + ach_.acked; }
 
   // Pumps until pred() or the setup timeout.
   template <typename Pred>
@@ -265,18 +289,12 @@ class Load {
 
   cadre::Result<void> send_event(std::string cls, std::uint64_t pursued, reorg::Params params) {
     reorg::AppEvent e{reorg::EventClassId{std::move(cls)}, std::move(params), reorg::GoalId{pursued}};
-    wire::EventMessage m{wire::SenderId{source_}, next_seq_, std::move(e)};
-    auto sample = wire::to_wire(m);
-    if (auto ok = event_writer_->write(*sample); !ok) return ok;
-    if (unacked_.empty()) last_progress_ms_ = now_ms();
-    unacked_.emplace(next_seq_, std::move(sample));
-    ++next_seq_;
-    return {};
+    return send(lap_, std::move(e));
   }
 
   cadre::Result<void> send_patrol(std::uint64_t divide) {
     reorg::Params p;
-    p["area_id"] = fmt::format("L{}", next_seq_);
+    p["area_id"] = fmt::format("L{}", lap_.next_seq);
     p["area"] = reorg::Polygon{{0, 0}, {10, 0}, {10, 10}, {0, 10}};
     return send_event("patrol", divide, std::move(p));
   }
@@ -300,27 +318,44 @@ class Load {
 
   cadre::Result<void> run_rate(std::uint64_t divide_goal) {
     // `rejected`: the same event on a goal that does not exist; the organization rejects it,
-    // which still goes through intake, the log, the journal, the backups and the ack.
+    // which still goes through intake, the log, the journal, the followers and the ack.
     const std::uint64_t divide = o_.kind == "rejected" ? 1'000'000'000 : divide_goal;
     const std::int64_t start = now_ms();
     const auto warm_end = start + static_cast<std::int64_t>(o_.warmup_s * 1000);
     const auto end = warm_end + static_cast<std::int64_t>(o_.seconds * 1000);
+    // --rate: the patrol events due by now (cycle: half the rate; the achieved reports follow).
+    const double patrol_rate = o_.kind == "cycle" ? o_.rate / 2.0 : o_.rate;
+    const std::int64_t start_us = now_us();
+    std::uint64_t paced = 0;
     std::uint64_t acked_at_warm = 0;
     std::int64_t warm_mark = -1;
-    std::uint64_t last_second_acked = acked_;
+    std::uint64_t last_second_acked = total_acked();
     std::int64_t next_second = warm_end + 1000;
     int second = 0;
     while (!g_stop.load()) {
-      while (static_cast<std::int64_t>(next_seq_ - 1 - acked_) < o_.window) {
-        if (auto ok = send_patrol(divide); !ok) return ok;
+      std::int64_t wait_ms = 20;
+      if (patrol_rate > 0) {
+        const double elapsed_s = static_cast<double>(now_us() - start_us) / 1e6;
+        const auto due = static_cast<std::uint64_t>(elapsed_s * patrol_rate);
+        while (paced < due && lap_.in_flight() < o_.window) {
+          if (auto ok = send_patrol(divide); !ok) return ok;
+          ++paced;
+        }
+        const double next_s = static_cast<double>(paced + 1) / patrol_rate;
+        wait_ms = std::clamp<std::int64_t>(static_cast<std::int64_t>((next_s - elapsed_s) * 1000.0), 0, 20);
+      } else {
+        while (lap_.in_flight() < o_.window) {
+          if (auto ok = send_patrol(divide); !ok) return ok;
+        }
       }
       if (auto ok = send_achieved(); !ok) return ok;
-      if (auto ok = pump(20); !ok) return ok;
+      if (auto ok = pump(wait_ms); !ok) return ok;
       const std::int64_t t = now_ms();
       if (warm_mark < 0 && t >= warm_end) {
         warm_mark = t;
         acked_at_warm = total_acked();
         last_second_acked = total_acked();
+        record_from_us_ = now_us();
       }
       if (warm_mark >= 0 && t >= next_second) {
         ++second;
@@ -331,10 +366,20 @@ class Load {
       if (t >= end) {
         const double secs = static_cast<double>(t - warm_mark) / 1000.0;
         const std::uint64_t n = total_acked() - acked_at_warm;
-        say(fmt::format("result kind={} acked={} seconds={:.3f} rate={:.0f} acks_with_rejection={} goals={} epoch={} "
-                        "total_acked={} achieved_acked={}",
-                        o_.kind, n, secs, static_cast<double>(n) / secs, rejected_ + ach_.rejected, held_.size(), epoch_,
-                        total_acked(), ach_.acked));
+        say(fmt::format("result kind={} acked={} seconds={:.3f} rate={:.0f} offered_rate={:.0f} acks_with_rejection={} "
+                        "goals={} epoch={} total_acked={} achieved_acked={} resends={}",
+                        o_.kind, n, secs, static_cast<double>(n) / secs, o_.rate, lap_.rejected + ach_.rejected,
+                        held_.size(), epoch_, total_acked(), ach_.acked, lap_.resends + ach_.resends));
+        // Inputs written in the measured seconds and still unacknowledged at the end.
+        std::size_t open = 0;
+        for (const Sender* s : {&lap_, &ach_}) {
+          for (const auto& [seq, p] : s->unacked) open += p.written_us >= record_from_us_ ? 1 : 0;
+        }
+        std::sort(latencies_ms_.begin(), latencies_ms_.end());
+        say(fmt::format("latency n={} open={} p50_ms={:.2f} p90_ms={:.2f} p99_ms={:.2f} p999_ms={:.2f} max_ms={:.2f}",
+                        latencies_ms_.size(), open, rank(latencies_ms_, 0.50), rank(latencies_ms_, 0.90),
+                        rank(latencies_ms_, 0.99), rank(latencies_ms_, 0.999),
+                        latencies_ms_.empty() ? 0.0 : latencies_ms_.back()));
         return {};
       }
     }
@@ -345,8 +390,8 @@ class Load {
     for (int i = 0; i < o_.spread_events; ++i) {
       if (auto ok = send_patrol(divide); !ok) return ok;
     }
-    const std::uint64_t last = next_seq_ - 1;
-    if (auto ok = until([&] { return acked_ >= last; }, "the spread events' acks"); !ok) return ok;
+    const std::uint64_t last = lap_.next_seq - 1;
+    if (auto ok = until([&] { return lap_.acked >= last; }, "the spread events' acks"); !ok) return ok;
     // The patrollers that hold no goal now.
     auto without_goal = [&] {
       std::set<std::string> holders;
@@ -378,7 +423,7 @@ class Load {
       }
       say(fmt::format("setup {} patrollers without a goal: as many more patrol events", idle.size()));
     }
-    say(fmt::format("ready agents={} goals={} rejected={} epoch={}", agents_.size(), held_.size(), rejected_, epoch_));
+    say(fmt::format("ready agents={} goals={} rejected={} epoch={}", agents_.size(), held_.size(), lap_.rejected, epoch_));
     bool stdin_open = true;
     while (!g_stop.load() && stdin_open) {
       pollfd fd{STDIN_FILENO, POLLIN, 0};
@@ -412,6 +457,34 @@ class Load {
     std::string agent;
     std::string cls;
   };
+  struct Pending {
+    cd::OwnedSample<cadre_Event> sample;
+    std::int64_t written_us = 0;  // the first write (steady_clock)
+  };
+  // One sender (source id): its numbering in o_.incarnation, what is unacknowledged.
+  struct Sender {
+    explicit Sender(std::string id) : source(std::move(id)) {}
+    std::string source;
+    std::optional<cd::Writer<cadre_Event>> writer;
+    std::uint64_t next_seq = 1;
+    std::uint64_t acked = 0;
+    std::uint64_t rejected = 0;
+    std::uint64_t resends = 0;
+    std::int64_t last_progress_ms = 0;
+    std::map<std::uint64_t, Pending> unacked;
+    [[nodiscard]] std::int64_t in_flight() const { return static_cast<std::int64_t>(next_seq - 1 - acked); }
+  };
+
+  cadre::Result<void> send(Sender& s, wire::EventBody body) {
+    wire::EventMessage m{wire::SenderId{s.source}, s.next_seq, std::move(body), o_.incarnation};
+    auto sample = wire::to_wire(m);
+    const std::int64_t t = now_us();
+    if (auto ok = s.writer->write(*sample); !ok) return ok;
+    if (s.unacked.empty()) s.last_progress_ms = now_ms();
+    s.unacked.emplace(s.next_seq, Pending{std::move(sample), t});
+    ++s.next_seq;
+    return {};
+  }
 
   void add_agent(const std::string& id, const std::string& type, const std::map<std::string, double>& caps) {
     AgentSlot a;
@@ -448,46 +521,45 @@ class Load {
       epoch_ = m->epoch;
       if (observe_) say(fmt::format("{} assigned {} {} {}", now_us(), goal, m->assignment.agent.value(), m->epoch));
       held_[goal] = Held{m->assignment.agent.value(), m->goal_class.value()};
-      if (o_.kind == "cycle" && o_.mode == "rate" && m->goal_class.value() == "PatrolArea" &&
-          m->assignment.agent.value() != laptop_ && reported_.insert(goal).second) {
+      if (o_.kind == "cycle" && o_.mode == "rate" && m->assignment.agent.value() != laptop_ &&
+          m->goal_class.value() == "PatrolArea" && reported_.insert(goal).second) {
         to_achieve_.push_back(goal);
       }
     });
   }
 
   void take_acks() {
+    const std::int64_t t_us = now_us();
     (void)acks_reader_->for_each_taken([&](auto s) {
       if (!s.valid()) return;
       auto m = wire::from_wire(s.data());
-      if (m && m->source.value() == ach_source_ && m->applied > ach_.acked) {
-        if (m->rejected_seq > ach_.acked && ++ach_.rejected <= 3) {
-          say(fmt::format("rejected achieved {} {}", m->rejected_seq, m->rejected_reason));
-        }
-        ach_.acked = m->applied;
-        ach_.last_progress_ms = now_ms();
-        for (auto it = ach_.unacked.begin(); it != ach_.unacked.end() && it->first <= ach_.acked;) {
-          (void)achiever_writer_->unregister(*it->second);
-          it = ach_.unacked.erase(it);
-        }
+      if (!m) return;
+      Sender* snd = m->source.value() == lap_.source ? &lap_ : m->source.value() == ach_.source ? &ach_ : nullptr;
+      if (snd == nullptr) return;
+      if (m->min_incarnation != 0 && o_.incarnation <= m->min_incarnation) {
+        say(fmt::format("refused {} incarnation={} min_incarnation={} reason={}", snd->source, o_.incarnation,
+                        m->min_incarnation, m->rejected_reason));
+        refused_ = true;
         return;
       }
-      if (!m || m->source.value() != source_ || m->applied <= acked_) return;
-      if (m->rejected_seq > acked_) {
-        ++rejected_;
-        if (rejected_ <= 3) say(fmt::format("rejected {} {}", m->rejected_seq, m->rejected_reason));
+      if (m->incarnation != o_.incarnation || m->applied <= snd->acked) return;
+      if (m->rejected_seq > snd->acked && ++snd->rejected <= 3) {
+        say(fmt::format("rejected {} {} {}", snd->source, m->rejected_seq, m->rejected_reason));
       }
-      acked_ = m->applied;
-      last_progress_ms_ = now_ms();
-      for (auto it = unacked_.begin(); it != unacked_.end() && it->first <= acked_;) {
-        (void)event_writer_->unregister(*it->second);
-        it = unacked_.erase(it);
+      snd->acked = m->applied;
+      snd->last_progress_ms = now_ms();
+      for (auto it = snd->unacked.begin(); it != snd->unacked.end() && it->first <= snd->acked;) {
+        if (record_from_us_ > 0 && it->second.written_us >= record_from_us_) {
+          latencies_ms_.push_back(static_cast<double>(t_us - it->second.written_us) / 1000.0);
+        }
+        (void)snd->writer->unregister(*it->second.sample);
+        it = snd->unacked.erase(it);
       }
     });
   }
 
   Options o_;
   std::string laptop_ = "load-laptop";
-  std::string source_ = "bridge/load-laptop";
   std::optional<cd::Participant> pp_;
   std::optional<cd::Topic<cadre_AgentState>> agents_topic_;
   std::optional<cd::Topic<cadre_Event>> events_topic_;
@@ -495,16 +567,8 @@ class Load {
   std::optional<cd::Topic<cadre_Ack>> acks_topic_;
   std::optional<cd::Reader<cadre_Assignment>> assignments_reader_;
   std::optional<cd::Reader<cadre_Ack>> acks_reader_;
-  std::optional<cd::Writer<cadre_Event>> event_writer_;
-  std::optional<cd::Writer<cadre_Event>> achiever_writer_;
-  std::string ach_source_ = "bridge/load-patrollers";
-  struct Sender {
-    std::uint64_t next_seq = 1;
-    std::uint64_t acked = 0;
-    std::uint64_t rejected = 0;
-    std::int64_t last_progress_ms = 0;
-    std::map<std::uint64_t, cd::OwnedSample<cadre_Event>> unacked;
-  } ach_;
+  Sender lap_{"bridge/load-laptop"};
+  Sender ach_{"bridge/load-patrollers"};
   std::deque<std::uint64_t> to_achieve_;
   std::set<std::uint64_t> reported_;
   std::optional<cd::Waitset> waitset_;
@@ -512,15 +576,13 @@ class Load {
   std::optional<cd::ReadCondition> acks_cond_;
   std::vector<AgentSlot> agents_;
   std::map<std::uint64_t, Held> held_;
-  std::map<std::uint64_t, cd::OwnedSample<cadre_Event>> unacked_;
-  std::uint64_t next_seq_ = 1;
-  std::uint64_t acked_ = 0;
-  std::uint64_t rejected_ = 0;
   std::uint64_t epoch_ = 0;
   bool observe_ = false;
+  bool refused_ = false;
+  std::int64_t record_from_us_ = 0;  // latencies of inputs written from here on (0: not yet)
+  std::vector<double> latencies_ms_;
   std::int64_t last_assert_ms_ = 0;
   std::int64_t last_state_ms_ = 0;
-  std::int64_t last_progress_ms_ = 0;
 };
 
 }  // namespace
