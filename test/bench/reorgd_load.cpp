@@ -34,8 +34,17 @@
 // Incarnation: both senders number their inputs from 1 in --incarnation (default the UTC ms at
 // start, as a bridge does); an ack of another incarnation is ignored, a refusal (min_incarnation)
 // is printed (`refused ...`) and ends the run with exit code 1.
+// Nothing acknowledged lost: within this incarnation a sender's acknowledged watermark never goes
+// back, whichever term (leader) acks it; an ack below the highest one seen counts as acknowledged
+// inputs lost. Each such regression (once per sender and lower watermark, however often it
+// is repeated) prints `lost sender=S had=N now=M epoch=E had_epoch=F replica=R`, and the result
+// line ends with `lost_total=K lost_overtaken=O`; K > 0 ends the run with exit code 1 (also in
+// --mode spread). O counts the regressions that a later ack above N overtook: the service can
+// only get past N if it holds every input up to N (it applies seq watermark + 1 only, and
+// acknowledged inputs are never resent), so such a lower ack was stale, not a loss of state;
+// K - O regressions were never overtaken.
 // Progress lines go to stdout, one per line, flushed: `setup ...`, `second I acked N`, `result ...`.
-// Exit codes: 0 done, 1 DDS failure or timeout, 2 bad flags.
+// Exit codes: 0 done, 1 DDS failure, timeout or acknowledged inputs lost, 2 bad flags.
 #include <poll.h>
 #include <unistd.h>
 
@@ -367,9 +376,9 @@ class Load {
         const double secs = static_cast<double>(t - warm_mark) / 1000.0;
         const std::uint64_t n = total_acked() - acked_at_warm;
         say(fmt::format("result kind={} acked={} seconds={:.3f} rate={:.0f} offered_rate={:.0f} acks_with_rejection={} "
-                        "goals={} epoch={} total_acked={} achieved_acked={} resends={}",
+                        "goals={} epoch={} total_acked={} achieved_acked={} resends={} lost_total={} lost_overtaken={}",
                         o_.kind, n, secs, static_cast<double>(n) / secs, o_.rate, lap_.rejected + ach_.rejected,
-                        held_.size(), epoch_, total_acked(), ach_.acked, lap_.resends + ach_.resends));
+                        held_.size(), epoch_, total_acked(), ach_.acked, lap_.resends + ach_.resends, lost_total_, lost_overtaken_));
         // Inputs written in the measured seconds and still unacknowledged at the end.
         std::size_t open = 0;
         for (const Sender* s : {&lap_, &ach_}) {
@@ -447,6 +456,8 @@ class Load {
   }
 
   const Options& options() const { return o_; }
+  // Acks of this incarnation below a watermark acknowledged before (see the header).
+  std::uint64_t lost_total() const { return lost_total_; }
 
  private:
   struct AgentSlot {
@@ -467,7 +478,10 @@ class Load {
     std::string source;
     std::optional<cd::Writer<cadre_Event>> writer;
     std::uint64_t next_seq = 1;
-    std::uint64_t acked = 0;
+    std::uint64_t acked = 0;        // the highest watermark acknowledged in o_.incarnation
+    std::uint64_t acked_epoch = 0;  // the term of the ack that raised it last
+    std::uint64_t lost_at = 0;      // the last lower watermark counted as lost (0: none)
+    std::uint64_t lost_open = 0;    // regressions below `acked` that no ack has overtaken yet
     std::uint64_t rejected = 0;
     std::uint64_t resends = 0;
     std::int64_t last_progress_ms = 0;
@@ -542,11 +556,28 @@ class Load {
         refused_ = true;
         return;
       }
-      if (m->incarnation != o_.incarnation || m->applied <= snd->acked) return;
+      if (m->incarnation != o_.incarnation) return;
+      if (m->applied < snd->acked) {
+        // Acknowledged inputs above m->applied are gone from this ack's state. Counted once per
+        // lower watermark: a leader that lost them repeats that ack until the run ends.
+        if (m->applied != snd->lost_at) {
+          snd->lost_at = m->applied;
+          ++lost_total_;
+          ++snd->lost_open;
+          say(fmt::format("lost sender={} had={} now={} epoch={} had_epoch={} replica={}", snd->source, snd->acked,
+                          m->applied, m->epoch, snd->acked_epoch, m->replica.value()));
+        }
+        return;
+      }
+      if (m->applied == snd->acked) return;
       if (m->rejected_seq > snd->acked && ++snd->rejected <= 3) {
         say(fmt::format("rejected {} {} {}", snd->source, m->rejected_seq, m->rejected_reason));
       }
       snd->acked = m->applied;
+      snd->acked_epoch = m->epoch;
+      lost_overtaken_ += snd->lost_open;
+      snd->lost_open = 0;
+      snd->lost_at = 0;
       snd->last_progress_ms = now_ms();
       for (auto it = snd->unacked.begin(); it != snd->unacked.end() && it->first <= snd->acked;) {
         if (record_from_us_ > 0 && it->second.written_us >= record_from_us_) {
@@ -579,6 +610,8 @@ class Load {
   std::uint64_t epoch_ = 0;
   bool observe_ = false;
   bool refused_ = false;
+  std::uint64_t lost_total_ = 0;
+  std::uint64_t lost_overtaken_ = 0;
   std::int64_t record_from_us_ = 0;  // latencies of inputs written from here on (0: not yet)
   std::vector<double> latencies_ms_;
   std::int64_t last_assert_ms_ = 0;
@@ -614,6 +647,10 @@ int main(int argc, char** argv) {
   auto ok = o.mode == "rate" ? load.run_rate(*divide) : load.run_spread(*divide);
   if (!ok) {
     fmt::print(stderr, "reorgd_load: {}\n", ok.error().message);
+    return 1;
+  }
+  if (load.lost_total() > 0) {
+    fmt::print(stderr, "reorgd_load: {} acknowledged watermark regressions (lost lines above)\n", load.lost_total());
     return 1;
   }
   return 0;
