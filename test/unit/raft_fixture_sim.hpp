@@ -1,8 +1,8 @@
 // The simulation of raft_sim.hpp on libraft's OWN io: three servers of libraft 0.15's
 // raft/fixture.h (its in-memory raft_io, its virtual clock, its network), each with cadre's
 // ServiceFsm (through raft::FsmBinding), a minimal leader driver that keeps Replica's rule
-// (intake per leader term, a barrier before the first proposal, acks only from what the leader
-// applied), the same clients ("go" with a unique n, resent until acked), the same fault
+// (intake per leader term, a barrier before the first proposal, tried again until it applies,
+// acks only from what the leader applied), the same clients ("go" with a unique n, resent until acked), the same fault
 // schedules mapped onto the fixture, and the same checker. So one seed can be run on the fixture's
 // io and on CadreIo (raft_sim.hpp) and the safety results compared.
 //
@@ -40,10 +40,12 @@
 //                leader (RAFT_IOERR in the call: a shim on the fixture io's append method arms
 //                raft_fixture_io_fault(i, 0, 1) just before it); any other write consumes the
 //                fault without failing (IoShim::skipped_faults). Those other failures stop libraft
-//                for good (RAFT_UNAVAILABLE; raft_sim's replica exits and restarts on its store,
-//                the fixture cannot restart a server), and io_fault alone cannot aim at one call
-//                (its countdown counts sends too). Options::disk_fault_waits_for_leadership keeps
-//                the fault armed until i leads instead (its first leader append is its barrier).
+//                for good (RAFT_UNAVAILABLE), and io_fault alone cannot aim at one call (its
+//                countdown counts sends too). On CadreIo every failed write makes the replica exit
+//                and restart on its store (CadreIo::write_failure); the fixture cannot restart a
+//                server, so here the fault exercises libraft's failed-leader-append path instead.
+//                Options::disk_fault_waits_for_leadership keeps the fault armed until i leads
+//                (its first leader append is then its barrier).
 //   network      per-sender raft_fixture_set_network_latency drawn each ms in [lo, hi]; loss
 //                emulated by saturating each directed link for one ms with probability `drop`
 //                (the fixture drops saturated messages at delivery).
@@ -182,6 +184,7 @@ struct Server {
   Intake intake;
   std::uint64_t led_term = 0;
   bool ready = false;  // this term's barrier applied
+  bool barrier_pending = false;
   std::size_t in_flight = 0;
   // Faults.
   bool dead = false;
@@ -381,6 +384,7 @@ class FixtureCluster {
       }
       if (!opt_.drive) continue;
       follow_leadership(s);
+      if (s.led_term != 0 && !s.ready && !s.barrier_pending && raft_state(raft(i)) == RAFT_LEADER) barrier(s);
       drain(s, acks);
       propose(s);
     }
@@ -538,8 +542,7 @@ class FixtureCluster {
     }
     return out;
   }
-  // The leader's driver leads this term but its barrier never applied (Replica's rule: it then
-  // never proposes in this term).
+  // The leader's driver leads this term but its barrier has not applied (so it proposes nothing).
   [[nodiscard]] bool leader_not_ready() const {
     const std::optional<std::size_t> l = leader();
     return l && servers_[*l].led_term == raft(*l)->current_term && !servers_[*l].ready;
@@ -763,6 +766,7 @@ class FixtureCluster {
       s.intake.reset();
       s.led_term = 0;
       s.ready = false;
+      s.barrier_pending = false;
       s.in_flight = 0;
     }
     if (!leader || s.led_term != 0) return;
@@ -771,14 +775,22 @@ class FixtureCluster {
     s.in_flight = 0;
     s.intake.reset();
     log(s.index, fmt::format("leader in term {} (log index {}, applied {})", term, raft_last_index(r), raft_last_applied(r)));
+    barrier(s);
+  }
+  // Everything committed before this term is applied once this barrier is. One that fails is
+  // tried again at the next step while the term lasts (Replica::barrier).
+  void barrier(Server& s) {
+    const std::uint64_t term = s.led_term;
     auto* b = new Request<struct raft_barrier>{};
     b->req.data = b;
     b->owner = this;
     b->server = s.index;
     b->term = term;
-    if (const int rv = raft_barrier(r, &b->req, &barrier_cb); rv != 0) {
-      delete b;  // as Replica: logged, and this term never gets ready
-      log(s.index, fmt::format("barrier of term {}: {}", term, raft_strerror(rv)));
+    s.barrier_pending = true;
+    if (const int rv = raft_barrier(raft(s.index), &b->req, &barrier_cb); rv != 0) {
+      delete b;
+      s.barrier_pending = false;
+      log(s.index, fmt::format("barrier of term {}: {}; trying again", term, raft_strerror(rv)));
     }
   }
   static void barrier_cb(struct raft_barrier* req, int status) {
@@ -786,8 +798,9 @@ class FixtureCluster {
     FixtureCluster& c = *b->owner;
     Server& s = c.servers_[b->server];
     if (!c.closing_ && s.led_term == b->term) {
+      s.barrier_pending = false;
       if (status != 0) {
-        c.log(b->server, fmt::format("barrier of term {}: {}", b->term, raft_strerror(status)));
+        c.log(b->server, fmt::format("barrier of term {}: {}; trying again", b->term, raft_strerror(status)));
       } else {
         s.ready = true;
       }

@@ -317,6 +317,7 @@ struct View {
   std::uint64_t term = 0, last = 0, commit = 0;
 };
 View view(sim::Cluster& c, std::size_t i) {
+  if (!c.servers()[i].replica) return {};  // down (killed, or exited after a failed write)
   const raft::Consensus& cs = c.servers()[i].replica->consensus();
   return {cs.is_leader(), cs.term(), cs.last_index(), cs.commit_index()};
 }
@@ -418,22 +419,22 @@ TEST(RaftFixtureSim, HeartbeatMatchSameScenarioStrandsAFollowerOnBothIosUnlessCa
   EXPECT_GT(on_other_winner, 0u) << report;
 }
 
-// --- a suspected bug in Replica (services/reorg/raft/src/replica.cpp) -----------------------------
+// --- a leader whose barrier cannot be written -----------------------------------------------------
 
-// A new leader whose barrier cannot be written (its first append fails: RAFT_IOERR from
-// raft_barrier) only logs it: follow_leadership does not retry, so `ready_` stays false for the
-// whole term, propose() never runs, and no input is acknowledged while it stays leader (it
-// heartbeats, so it stays leader for good). Disabled because it fails today, on both ios (the
-// fixture's driver copies Replica's rule); run it with --gtest_also_run_disabled_tests.
-// The disk fault is aimed at the candidate between its vote and its barrier: raft_sim's
+// A new leader whose barrier write fails must not stop the acknowledgements. At d3cc433 it did
+// (Replica only logged the failed raft_barrier: `ready_` stayed false for the whole term, nothing
+// was proposed, and the leader, heartbeating, stayed leader: raft_sim seed 587 never converged).
+// Since fe179dd Replica tries the barrier again, and CadreIo makes a replica whose write failed
+// exit (it restarts on its store). The fixture's driver tries again as Replica does.
+// The fault is aimed at the candidate between its vote and its barrier: raft_sim's
 // MemoryRaftStore::fail_next set once its term went up (set_term and set_vote are done), the
 // fixture's with Options::disk_fault_waits_for_leadership.
 template <typename C>
-std::string fail_the_barrier_of_the_next_leader(C& c, std::size_t& winner, std::int64_t& first_after) {
+bool fail_the_barrier_of_the_next_leader(C& c, std::int64_t& first_after) {
   c.run_for(2000);
   for (int i = 0; i < 20 && !c.converged(); ++i) c.run_for(500, false);
   const auto l0 = leader_of(c);
-  if (!l0) return "no leader";
+  if (!l0) return false;
   const std::uint64_t old_term = view(c, *l0).term;
   c.isolate(*l0);
   std::optional<std::size_t> armed, l;
@@ -450,39 +451,37 @@ std::string fail_the_barrier_of_the_next_leader(C& c, std::size_t& winner, std::
     }
     l = leader_of(c, l0);
   }
-  if (!l || l != armed) return "the armed candidate did not win";
-  winner = *l;
+  if (!l || l != armed) return false;  // the armed candidate did not win
   first_after = c.next_n();
   c.run_for(5000);
-  return "";
+  return true;
 }
 
-// Since this was written, Replica tries a failed barrier again at its next step while it leads,
-// and on cadre's io a failed journal write makes the replica exit (Replica::step's `fatal`; the
-// simulation restarts it), so the armed leader no longer stays: the scenario needs rework before
-// it can run again (the harness's view() also assumes the leader is alive). Kept disabled.
-TEST(RaftFixtureSim, DISABLED_ALeaderWhoseBarrierFailedStillAcknowledgesInputs) {
-  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+TEST(RaftFixtureSim, ALeaderWhoseBarrierWriteFailedDoesNotStopTheAcknowledgements) {
+  std::size_t ran = 0;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
     sim::Cluster ours{seed};
     fixture_sim::Options o;
     o.disk_fault_waits_for_leadership = true;
     FixtureCluster fixture{seed, o};
-    for (auto* name : {"cadre io"}) {
-      std::size_t winner = 0;
+    for (const bool is_ours : {true, false}) {
       std::int64_t first_after = 0;
-      const bool is_ours = std::string_view{name} == "cadre io";
-      const std::string setup = is_ours ? fail_the_barrier_of_the_next_leader(ours, winner, first_after)
-                                        : fail_the_barrier_of_the_next_leader(fixture, winner, first_after);
-      if (!setup.empty()) continue;
-      const auto& by = is_ours ? ours.acked_by() : fixture.acked_by();
-      std::size_t acked_by_winner = 0;
-      for (const auto& [n, server] : by) acked_by_winner += n >= first_after && server == winner ? 1u : 0u;
-      const std::string logs = is_ours ? ours.recent_logs(20) : fixture.recent_logs(20);
-      EXPECT_NE(logs.find("barrier of term"), std::string::npos) << name << " seed " << seed << ": the barrier did not fail\n" << logs;
-      EXPECT_GT(acked_by_winner, 0u) << name << " seed " << seed << ": r" << winner + 1
-                                     << " leads for 5 s and acknowledges nothing\n" << logs;
+      if (!(is_ours ? fail_the_barrier_of_the_next_leader(ours, first_after)
+                    : fail_the_barrier_of_the_next_leader(fixture, first_after))) {
+        continue;
+      }
+      ++ran;
+      std::size_t acked_after = 0;
+      for (const auto& [n, server] : is_ours ? ours.acked_by() : fixture.acked_by()) acked_after += n >= first_after ? 1u : 0u;
+      const std::string logs = is_ours ? ours.recent_logs(1'000'000) : fixture.recent_logs(1'000'000);
+      const char* name = is_ours ? "cadre io" : "fixture io";
+      EXPECT_NE(logs.find("barrier of term"), std::string::npos) << name << " seed " << seed << ": the barrier did not fail";
+      EXPECT_GT(acked_after, 100u) << name << " seed " << seed << ": 5 s after the election, "
+                                   << acked_after << " of the inputs sent since were acknowledged\n"
+                                   << (is_ours ? ours.recent_logs(30) : fixture.recent_logs(30));
     }
   }
+  EXPECT_GE(ran, 2u) << "the fault was not aimed at a winner's barrier";
 }
 
 // --- the side-by-side campaign ------------------------------------------------------------------
