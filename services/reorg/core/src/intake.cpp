@@ -1,6 +1,7 @@
 #include "cadre/reorg/intake.hpp"
 
 #include <algorithm>
+#include <iterator>
 
 #include <fmt/format.h>
 
@@ -46,9 +47,16 @@ Intake::OfferResult Intake::offer(Envelope e, const ReplicatedState& state, std:
     return out;
   }
   if (s.waiting.size() >= limits_.per_sender || total_ >= limits_.total) {
-    out.what = Offer::kDropped;
-    out.reason = fmt::format("{} inputs from '{}' already wait", s.waiting.size(), e.source);
-    return out;
+    // Full: a lower number is the one the sender needs next, so it takes the place of the
+    // highest waiting (which the sender resends); otherwise a sender whose window is wider than
+    // the limit would wait for ever behind inputs that can never be proposed.
+    if (s.waiting.empty() || e.seq >= s.waiting.rbegin()->first) {
+      out.what = Offer::kDropped;
+      out.reason = fmt::format("{} inputs from '{}' already wait", s.waiting.size(), e.source);
+      return out;
+    }
+    s.waiting.erase(std::prev(s.waiting.end()));
+    --total_;
   }
   const std::uint64_t seq = e.seq;
   s.waiting.emplace(seq, std::move(e));
