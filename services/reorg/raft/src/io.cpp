@@ -102,10 +102,13 @@ struct CadreIo::Impl {
     s.closing_ = true;
     s.tick_cb_ = nullptr;
     s.recv_cb_ = nullptr;
-    // Requests still pending complete with RAFT_CANCELED, as libraft expects of a closing io.
+    // Requests still pending complete with their own status: their writes are already in the
+    // store (every write is synchronous). Completing appends with RAFT_CANCELED made libraft 0.15
+    // cut its log back once per append, past its end with several in flight (appendLeaderCb:
+    // a crash, simulation seed 214), and leaked a cancelled snapshot_get's snapshot.
     std::deque<Pending> pending;
     pending.swap(s.pending_);
-    for (auto& p : pending) p.fire(RAFT_CANCELED);
+    for (auto& p : pending) p.fire(0);
     if (cb != nullptr) cb(io);
   }
 

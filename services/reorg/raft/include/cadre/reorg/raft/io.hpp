@@ -12,7 +12,8 @@
 // The contract it keeps (services/reorg/raft/README.md has the whole list, with the libraft
 // source that relies on each point):
 //   - every callback (append, send, snapshot_put, snapshot_get) fires later, from run_pending(),
-//     never inside the call that requested it, and in request order;
+//     never inside the call that requested it, in the order they fall due (request order unless
+//     disk_latency_ms was lowered while some were pending: harmless, the writes are synchronous);
 //   - append, snapshot_put, set_term, set_vote and truncate write to the store synchronously, so
 //     the data is durable (SqliteRaftStore: synchronous=FULL) before any callback that reports
 //     it fires (with `disk_latency_ms`, the callback is held back for that long, as the fixture does);
@@ -93,7 +94,7 @@ class CadreIo {
   friend struct Impl;
   struct Pending {
     std::int64_t due_ms = 0;
-    std::function<void(int canceled)> fire;  // canceled: 0, or RAFT_CANCELED when the io closes
+    std::function<void(int canceled)> fire;  // canceled: nonzero overrides the request's status
   };
   void defer(std::int64_t due_ms, std::function<void(int)> fire);
   void note(const std::string& line) const;
