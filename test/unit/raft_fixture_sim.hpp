@@ -92,6 +92,7 @@ extern "C" {
 #include "cadre/reorg/raft/consensus.hpp"
 #include "cadre/reorg/raft/service_fsm.hpp"
 #include "cadre/reorg/replicated.hpp"
+#include "raft_sim_check.hpp"
 #include "cadre/testing/models.hpp"
 
 namespace cadre::reorg::fixture_sim {
@@ -413,50 +414,14 @@ class FixtureCluster {
     }
   }
   // Proposes `c` on server i with raft_apply, outside the driver (Options::drive = false).
-  [[nodiscard]] int raw_apply(std::size_t i, const Command& c) {
-    const std::string bytes = encode_command(c);
-    raft_buffer buf;
-    buf.len = bytes.size();
-    buf.base = raft_malloc(std::max<std::size_t>(bytes.size(), 1));
-    std::memcpy(buf.base, bytes.data(), bytes.size());
-    auto* a = new Request<struct raft_apply>{};
-    a->req.data = a;
-    a->owner = this;
-    a->server = i;
-    a->term = 0;  // not the driver's
-    const int rv = raft_apply(raft(i), &a->req, &buf, 1, &apply_cb);
-    if (rv != 0) {
-      raft_free(buf.base);
-      delete a;
-    }
-    return rv;
-  }
+  [[nodiscard]] int raw_apply(std::size_t i, const Command& c) { return apply(i, c, 0); }  // 0: not the driver's
 
   // --- checks (raft_sim's checker, the same logic) ---------------------------------------------
   [[nodiscard]] std::vector<std::string> check_final() const {
     std::vector<std::string> problems = problems_;
     std::optional<std::pair<std::uint64_t, StateDigests>> first;
     for (const Server& s : servers_) {
-      std::map<std::int64_t, int> count;
-      for (const auto& [id, g] : s.fsm->state().control().goals().instances()) {
-        if (g.cls.value() != "Go") continue;
-        auto it = g.params.find("n");
-        if (it != g.params.end()) ++count[std::get<std::int64_t>(it->second)];
-      }
-      for (const auto& [n, k] : count) {
-        if (k > 1) problems.push_back(fmt::format("{}: input n={} applied {} times", s.name, n, k));
-      }
-      for (const Client& c : clients_) {
-        for (std::int64_t n : c.acked) {
-          if (!count.contains(n)) problems.push_back(fmt::format("{}: acknowledged input n={} of {} is lost", s.name, n, c.source));
-        }
-      }
-      const auto d = digests(s.fsm->state());
-      const std::uint64_t idx = s.fsm->state().applied_index();
-      if (first && first->first == idx && first->second != d) {
-        problems.push_back(fmt::format("{}: digests differ from another replica at index {}", s.name, idx));
-      }
-      if (!first) first = std::pair{idx, d};
+      sim::check_replica(s.name, s.fsm->state(), clients_, first, problems);
     }
     return problems;
   }
@@ -812,25 +777,34 @@ class FixtureCluster {
     while (s.in_flight < opt_.max_in_flight) {
       std::vector<Envelope> inputs = s.intake.take(opt_.max_inputs_per_command, s.fsm->state());
       if (inputs.empty()) return;
-      const std::string bytes = encode_command(Command{s.led_term, 1'700'000'000'000 + now_, std::move(inputs)});
-      raft_buffer buf;
-      buf.len = bytes.size();
-      buf.base = raft_malloc(std::max<std::size_t>(bytes.size(), 1));
-      std::memcpy(buf.base, bytes.data(), bytes.size());
-      auto* a = new Request<struct raft_apply>{};
-      a->req.data = a;
-      a->owner = this;
-      a->server = s.index;
-      a->term = s.led_term;
-      if (const int rv = raft_apply(raft(s.index), &a->req, &buf, 1, &apply_cb); rv != 0) {
-        raft_free(buf.base);
-        delete a;
+      const Command c{s.led_term, 1'700'000'000'000 + now_, std::move(inputs)};
+      if (const int rv = apply(s.index, c, s.led_term); rv != 0) {
         log(s.index, fmt::format("cannot propose: {}", raft_strerror(rv)));
         s.intake.reset();
         return;
       }
       ++s.in_flight;
     }
+  }
+  // raft_apply of `c` on server i; `term` is the driver's term for it (0: outside the driver).
+  // Returns libraft's code; on an error nothing is left allocated.
+  int apply(std::size_t i, const Command& c, std::uint64_t term) {
+    const std::string bytes = encode_command(c);
+    raft_buffer buf;
+    buf.len = bytes.size();
+    buf.base = raft_malloc(std::max<std::size_t>(bytes.size(), 1));
+    std::memcpy(buf.base, bytes.data(), bytes.size());
+    auto* a = new Request<struct raft_apply>{};
+    a->req.data = a;
+    a->owner = this;
+    a->server = i;
+    a->term = term;
+    const int rv = raft_apply(raft(i), &a->req, &buf, 1, &apply_cb);
+    if (rv != 0) {
+      raft_free(buf.base);
+      delete a;
+    }
+    return rv;
   }
   static void apply_cb(struct raft_apply* req, int status, void* /*result*/) {
     auto* a = static_cast<Request<struct raft_apply>*>(req->data);

@@ -22,6 +22,7 @@
 
 #include "cadre/reorg/raft/replica.hpp"
 #include "cadre/testing/models.hpp"
+#include "raft_sim_check.hpp"
 
 namespace cadre::reorg::sim {
 
@@ -289,26 +290,7 @@ class Cluster {
     std::optional<std::pair<std::uint64_t, StateDigests>> first;
     for (const Server& s : servers_) {
       if (!s.replica) continue;
-      std::map<std::int64_t, int> count;
-      for (const auto& [id, g] : s.replica->state().control().goals().instances()) {
-        if (g.cls.value() != "Go") continue;
-        auto it = g.params.find("n");
-        if (it != g.params.end()) ++count[std::get<std::int64_t>(it->second)];
-      }
-      for (const auto& [n, k] : count) {
-        if (k > 1) problems.push_back(fmt::format("{}: input n={} applied {} times", s.name, n, k));
-      }
-      for (const Client& c : clients_) {
-        for (std::int64_t n : c.acked) {
-          if (!count.contains(n)) problems.push_back(fmt::format("{}: acknowledged input n={} of {} is lost", s.name, n, c.source));
-        }
-      }
-      const auto d = digests(s.replica->state());
-      const std::uint64_t idx = s.replica->state().applied_index();
-      if (first && first->first == idx && first->second != d) {
-        problems.push_back(fmt::format("{}: digests differ from another replica at index {}", s.name, idx));
-      }
-      if (!first) first = std::pair{idx, d};
+      check_replica(s.name, s.replica->state(), clients_, first, problems);
     }
     return problems;
   }

@@ -146,8 +146,6 @@ Consensus::Consensus(ConsensusConfig config, RaftStore& store, Transport& transp
   bind(binding_, fsm);
   binding_.raft = raft_.get();
   binding_.log = log_;
-  for (const Member& m : config_.members) names_.push_back(m.name);
-  names_.push_back(config_.name);
 }
 
 Consensus::~Consensus() { close(); }
@@ -238,6 +236,21 @@ std::vector<Member> Consensus::configuration() const {
   return out;
 }
 
+// A request libraft holds until its callback: allocated here, freed by the callback, or here
+// when libraft refuses it at once (`call` returns libraft's code).
+template <typename Req, typename Call>
+Result<void> Consensus::submit(std::string_view what, Done done, Call call) {
+  if (!is_leader()) return fail(ErrorCode::kConflict, "raft: not the leader");
+  auto* r = new Request<Req>{};
+  r->req.data = r;
+  r->done = std::move(done);
+  if (int rv = call(&r->req); rv != 0) {
+    delete r;
+    return std::unexpected(raft_error(rv, what, raft_.get()));
+  }
+  return {};
+}
+
 Result<void> Consensus::propose(std::string command, Done done) {
   if (!is_leader()) return fail(ErrorCode::kConflict, "raft: not the leader");
   raft_buffer buf;
@@ -245,76 +258,45 @@ Result<void> Consensus::propose(std::string command, Done done) {
   buf.base = raft_malloc(std::max<std::size_t>(command.size(), 1));
   if (buf.base == nullptr) return fail(ErrorCode::kInternal, "raft: out of memory for a {} byte command", command.size());
   std::memcpy(buf.base, command.data(), command.size());
-  auto* r = new Request<struct raft_apply>{};
-  r->req.data = r;
-  r->done = std::move(done);
-  if (int rv = raft_apply(raft_.get(), &r->req, &buf, 1, &Impl::apply_cb); rv != 0) {
-    raft_free(buf.base);
-    delete r;
-    return std::unexpected(raft_error(rv, "raft_apply", raft_.get()));
-  }
-  return {};
+  auto ok = submit<struct raft_apply>("raft_apply", std::move(done), [&](struct raft_apply* req) {
+    return raft_apply(raft_.get(), req, &buf, 1, &Impl::apply_cb);
+  });
+  if (!ok) raft_free(buf.base);  // libraft took it only if it accepted the request
+  return ok;
 }
 
 Result<void> Consensus::barrier(Done done) {
-  if (!is_leader()) return fail(ErrorCode::kConflict, "raft: not the leader");
-  auto* r = new Request<struct raft_barrier>{};
-  r->req.data = r;
-  r->done = std::move(done);
-  if (int rv = raft_barrier(raft_.get(), &r->req, &Impl::barrier_cb); rv != 0) {
-    delete r;
-    return std::unexpected(raft_error(rv, "raft_barrier", raft_.get()));
-  }
-  return {};
+  return submit<struct raft_barrier>("raft_barrier", std::move(done), [&](struct raft_barrier* req) {
+    return raft_barrier(raft_.get(), req, &Impl::barrier_cb);
+  });
 }
 
 Result<void> Consensus::add(const std::string& name, Done done) {
-  if (!is_leader()) return fail(ErrorCode::kConflict, "raft: not the leader");
-  auto* r = new Request<struct raft_change>{};
-  r->req.data = r;
-  r->done = std::move(done);
-  if (int rv = raft_add(raft_.get(), &r->req, server_id(name), name.c_str(), &Impl::change_cb); rv != 0) {
-    delete r;
-    return std::unexpected(raft_error(rv, fmt::format("add replica '{}'", name), raft_.get()));
-  }
-  names_.push_back(name);
-  return {};
+  return submit<struct raft_change>(fmt::format("add replica '{}'", name), std::move(done), [&](struct raft_change* req) {
+    return raft_add(raft_.get(), req, server_id(name), name.c_str(), &Impl::change_cb);
+  });
 }
 
 Result<void> Consensus::assign(const std::string& name, int role, Done done) {
-  if (!is_leader()) return fail(ErrorCode::kConflict, "raft: not the leader");
-  auto* r = new Request<struct raft_change>{};
-  r->req.data = r;
-  r->done = std::move(done);
-  if (int rv = raft_assign(raft_.get(), &r->req, server_id(name), role, &Impl::change_cb); rv != 0) {
-    delete r;
-    return std::unexpected(raft_error(rv, fmt::format("assign replica '{}'", name), raft_.get()));
-  }
-  return {};
+  return submit<struct raft_change>(fmt::format("assign replica '{}'", name), std::move(done),
+                                    [&](struct raft_change* req) {
+                                      return raft_assign(raft_.get(), req, server_id(name), role, &Impl::change_cb);
+                                    });
 }
 
 Result<void> Consensus::remove(const std::string& name, Done done) {
-  if (!is_leader()) return fail(ErrorCode::kConflict, "raft: not the leader");
-  auto* r = new Request<struct raft_change>{};
-  r->req.data = r;
-  r->done = std::move(done);
-  if (int rv = raft_remove(raft_.get(), &r->req, server_id(name), &Impl::change_cb); rv != 0) {
-    delete r;
-    return std::unexpected(raft_error(rv, fmt::format("remove replica '{}'", name), raft_.get()));
-  }
-  return {};
+  return submit<struct raft_change>(fmt::format("remove replica '{}'", name), std::move(done),
+                                    [&](struct raft_change* req) {
+                                      return raft_remove(raft_.get(), req, server_id(name), &Impl::change_cb);
+                                    });
 }
 
 Result<void> Consensus::transfer(const std::string& name, Done done) {
-  if (!is_leader()) return fail(ErrorCode::kConflict, "raft: not the leader");
-  auto* r = new Request<struct raft_transfer>{};
-  r->req.data = r;
-  r->done = std::move(done);
-  if (int rv = raft_transfer(raft_.get(), &r->req, name.empty() ? 0 : server_id(name), &Impl::transfer_cb); rv != 0) {
-    delete r;
-    return std::unexpected(raft_error(rv, fmt::format("transfer leadership to '{}'", name), raft_.get()));
-  }
-  return {};
+  return submit<struct raft_transfer>(fmt::format("transfer leadership to '{}'", name), std::move(done),
+                                      [&](struct raft_transfer* req) {
+                                        return raft_transfer(raft_.get(), req, name.empty() ? 0 : server_id(name),
+                                                             &Impl::transfer_cb);
+                                      });
 }
 
 }  // namespace cadre::reorg::raft

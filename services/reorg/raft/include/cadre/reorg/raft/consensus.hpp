@@ -121,6 +121,8 @@ class Consensus {
 
  private:
   friend struct Impl;
+  template <typename Req, typename Call>
+  Result<void> submit(std::string_view what, Done done, Call call);
   ConsensusConfig config_;
   RaftStore& store_;
   Log log_;
@@ -130,7 +132,6 @@ class Consensus {
   FsmBinding binding_;
   bool started_ = false;
   bool closed_ = false;
-  std::vector<std::string> names_;  // every name seen in a configuration, to map ids back
 };
 
 }  // namespace cadre::reorg::raft
