@@ -159,27 +159,10 @@ TEST_F(PartitionTest, OldJournalAndDownLinkFollowerDoesNotTakeOverWhenItsLinkCom
     return wait_for([&] { return laptop.highest_acked() == 1u + static_cast<std::uint64_t>(sent); }, 30s);
   };
   ASSERT_TRUE(patrols(5));
-  ASSERT_TRUE(wait_for([&] { return settled(watch, kReplicaIds); }, 30s));
-  {
-    const int status = stop_replica(f, SIGTERM);
-    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << f << " status " << status;
-  }
-  const std::string old_copy = dir_ + "/old-" + f + ".db";
-  copy_journal(journal_of(f), old_copy);
-  start_replica(f);
-  ASSERT_TRUE(patrols(5));
-  // A higher term: the leader killed and restarted.
-  stop_replica(first->replica, SIGKILL);
-  std::optional<Status> second;
-  ASSERT_TRUE(wait_for(
-      [&] {
-        second = leader_of(watch);
-        return second && second->term > first->term;
-      },
-      30s));
-  start_replica(first->replica);
-  ASSERT_TRUE(patrols(5));
-  ASSERT_TRUE(wait_for([&] { return settled(watch, kReplicaIds); }, 30s));
+  const auto old = old_journal_then_higher_term(f, *first, watch, patrols);
+  ASSERT_TRUE(old);
+  const std::string& old_copy = old->path;
+  const std::optional<Status> second = old->leader;
 
   // f on its old journal, its link down for 5 s (its election timer fires over and over).
   stop_replica(f, SIGKILL);

@@ -148,28 +148,11 @@ TEST_F(ReplicationTest, OldJournalFollowerRestartedOnAnOldCopyOfItsJournalDoesNo
   ASSERT_TRUE(patrols(5));
   const std::string f = first->replica == "r1" ? "r2" : "r1";  // a follower
 
-  // An old copy of f's journal (term first->term, 6 inputs).
-  ASSERT_TRUE(wait_for([&] { return settled(watch, kReplicaIds); }, 30s));
-  {
-    const int status = stop_replica(f, SIGTERM);
-    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << f << " status " << status;
-  }
-  const std::string old_copy = dir_ + "/old-" + f + ".db";
-  copy_journal(journal_of(f), old_copy);
-  start_replica(f);
-  ASSERT_TRUE(patrols(5));
-  // The cluster moves on to a higher term: its leader is killed and restarted.
-  stop_replica(first->replica, SIGKILL);
-  std::optional<Status> second;
-  ASSERT_TRUE(wait_for(
-      [&] {
-        second = leader_of(watch);
-        return second && second->term > first->term;
-      },
-      30s));
-  start_replica(first->replica);
-  ASSERT_TRUE(patrols(5));
-  ASSERT_TRUE(wait_for([&] { return settled(watch, kReplicaIds); }, 30s));
+  // An old copy of f's journal (term first->term, 6 inputs); then the cluster moves on to a higher term.
+  const auto old = old_journal_then_higher_term(f, *first, watch, patrols);
+  ASSERT_TRUE(old);
+  const std::string& old_copy = old->path;
+  const std::optional<Status> second = old->leader;
 
   // f killed and started again on the old copy, while events keep coming.
   stop_replica(f, SIGKILL);

@@ -18,6 +18,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <optional>
 
 #include "cadre/reorg/config/loader.hpp"
 #include "journal_replay.hpp"
@@ -102,6 +103,48 @@ class ThreeReplicaTest : public ReorgdSystemTest {
   }
   static bool all_in_term(const std::vector<Child*>& agents, std::uint64_t term) {
     return std::all_of(agents.begin(), agents.end(), [&](const Child* a) { return a->highest_epoch() == term; });
+  }
+
+  // For the old-journal tests: once the cluster has settled, follower f is stopped (SIGTERM, it
+  // must exit 0), its journal copied to dir_/old-f.db and f started again; then `patrols(5)`,
+  // the cluster moved to a term above `first`'s (its leader killed and restarted), `patrols(5)`
+  // again, and settled. Returns the copy's path and the leader of the higher term; nothing (the
+  // failure reported) when a step did not happen in time.
+  struct OldJournal {
+    std::string path;
+    Status leader;
+  };
+  std::optional<OldJournal> old_journal_then_higher_term(const std::string& f, const Status& first, const Child& watch,
+                                                         const std::function<bool(int)>& patrols) {
+    auto fails = [](const char* what) {
+      ADD_FAILURE() << what;
+      return std::nullopt;
+    };
+    if (!wait_for([&] { return settled(watch, kReplicaIds); }, 30s)) return fails("the cluster did not settle");
+    const int status = stop_replica(f, SIGTERM);
+    if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
+      ADD_FAILURE() << f << " status " << status;
+      return std::nullopt;
+    }
+    OldJournal out{dir_ + "/old-" + f + ".db", first};
+    copy_journal(journal_of(f), out.path);
+    start_replica(f);
+    if (!patrols(5)) return fails("inputs after the copy were not acknowledged");
+    stop_replica(first.replica, SIGKILL);
+    std::optional<Status> second;
+    if (!wait_for(
+            [&] {
+              second = leader_of(watch);
+              return second && second->term > first.term;
+            },
+            30s)) {
+      return fails("no leader of a higher term");
+    }
+    out.leader = *second;
+    start_replica(first.replica);
+    if (!patrols(5)) return fails("inputs in the higher term were not acknowledged");
+    if (!wait_for([&] { return settled(watch, kReplicaIds); }, 30s)) return fails("the cluster did not settle again");
+    return out;
   }
 
   // Copies a stopped replica's journal files (the database and SQLite's -wal / -shm beside it).
