@@ -59,14 +59,14 @@ Result<std::string> blob_column(sqlite3_stmt* s, int i, std::string_view who, st
 
 // Where the log ends, read inside the caller's transaction.
 struct Tail {
-  std::uint64_t entries = 0;
+  bool any_entries = false;
   std::uint64_t last_index = 0;  // of the last entry, 0 without one
   std::uint64_t last_term = 0;
   std::optional<std::uint64_t> snapshot_index;
   std::uint64_t snapshot_term = 0;
   // The index the next append must use.
   [[nodiscard]] std::uint64_t next_index() const {
-    if (entries > 0) return last_index + 1;
+    if (any_entries) return last_index + 1;
     return snapshot_index ? *snapshot_index + 1 : 1;
   }
 };
@@ -74,14 +74,15 @@ struct Tail {
 Result<Tail> read_tail(sqlite3* db, std::string_view who) {
   Tail t;
   {
-    Statement last{db, "SELECT idx, term, (SELECT count(*) FROM raft_entries) FROM raft_entries ORDER BY idx DESC LIMIT 1", who};
+    // The primary key's last row: no scan (this runs on every append).
+    Statement last{db, "SELECT idx, term FROM raft_entries ORDER BY idx DESC LIMIT 1", who};
     if (auto ok = last.ready(); !ok) return std::unexpected(ok.error());
     auto row = next_row(db, last, "read the last entry", who);
     if (!row) return std::unexpected(row.error());
     if (*row) {
       t.last_index = column_u64(last.get(), 0);
       t.last_term = column_u64(last.get(), 1);
-      t.entries = column_u64(last.get(), 2);
+      t.any_entries = true;
     }
   }
   Statement snap{db, "SELECT idx, term FROM raft_snapshot WHERE id = 1", who};
@@ -321,9 +322,9 @@ Result<void> SqliteRaftStore::bootstrap(const std::string& configuration) {
   if (!*row) return fail(ErrorCode::kInvalidInput, "{}: the raft_meta row is missing", who_);
   const std::uint64_t term = column_u64(meta.get(), 0);
   const std::uint64_t vote = column_u64(meta.get(), 1);
-  if (term != 0 || vote != 0 || tail->entries > 0 || tail->snapshot_index) {
-    return fail(ErrorCode::kConflict, "{}: bootstrap: the store is not new (term {}, {} entries{})", who_, term, tail->entries,
-                tail->snapshot_index ? ", a snapshot" : "");
+  if (term != 0 || vote != 0 || tail->any_entries || tail->snapshot_index) {
+    return fail(ErrorCode::kConflict, "{}: bootstrap: the store is not new (term {}, {} entries{})", who_, term,
+                entry_count(), tail->snapshot_index ? ", a snapshot" : "");
   }
   if (auto ok = write_meta(db_, 1, 0, who_); !ok) return ok;
   Statement insert{db_, kInsertEntry, who_};
@@ -337,10 +338,10 @@ Result<void> SqliteRaftStore::recover(const std::string& configuration) {
   if (auto ok = tx.begin(); !ok) return ok;
   auto tail = read_tail(db_, who_);
   if (!tail) return std::unexpected(tail.error());
-  if (tail->entries == 0 && !tail->snapshot_index) {
+  if (!tail->any_entries && !tail->snapshot_index) {
     return fail(ErrorCode::kConflict, "{}: recover: the store has no entry and no snapshot (bootstrap it)", who_);
   }
-  const std::uint64_t term = tail->entries > 0 ? tail->last_term : tail->snapshot_term;
+  const std::uint64_t term = tail->any_entries ? tail->last_term : tail->snapshot_term;
   Statement insert{db_, kInsertEntry, who_};
   if (auto ok = insert.ready(); !ok) return ok;
   if (auto ok = insert_entry(db_, insert, tail->next_index(), StoredEntry{term, RAFT_CHANGE, configuration}, who_); !ok) return ok;
