@@ -196,7 +196,8 @@ TEST_F(PartitionTest, OldJournalAndDownLinkFollowerDoesNotTakeOverWhenItsLinkCom
     EXPECT_FALSE(s.primary) << f << " led term " << s.term << " while cut off";
   }
   ASSERT_TRUE(alone_term) << "no status of " << f << " while it was cut off";
-  EXPECT_LT(*alone_term, second->term) << "the old copy of " << f << "'s journal was not older";
+  EXPECT_EQ(*alone_term, old->term) << f << " alone did not stay in its journal's term";
+  EXPECT_LT(old->term, second->term) << "the old copy of " << f << "'s journal was not older";
   // Back, it does not lead before it has caught up.
   for (const Status& s : statuses(watch_f, heal_f)) {
     if (s.replica != f) continue;

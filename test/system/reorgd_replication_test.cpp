@@ -168,15 +168,17 @@ TEST_F(ReplicationTest, OldJournalFollowerRestartedOnAnOldCopyOfItsJournalDoesNo
       [&] { return std::chrono::steady_clock::now() - restarted > 3s && settled(watch, kReplicaIds); },
       30s))
       << f << " did not catch up from its old journal";
-  std::optional<std::uint64_t> first_term;
+  // (Its first status may already carry the leader's term: a heartbeat can arrive before it
+  // publishes one. The copy's own term is read from the file.)
+  EXPECT_LT(old->term, second->term) << "the old copy of " << f << "'s journal was not older";
+  bool seen = false;
   for (const Status& s : statuses(watch, mark)) {
     if (s.replica != f) continue;
-    if (!first_term) first_term = s.term;
+    seen = true;
     if (s.applied >= index_at_restart) break;  // caught up with where the leader was at its restart
     EXPECT_FALSE(s.primary) << f << " leads term " << s.term << " on its old journal, at log index " << s.applied;
   }
-  ASSERT_TRUE(first_term);
-  EXPECT_LT(*first_term, second->term) << "the old copy of " << f << "'s journal was not older";
+  EXPECT_TRUE(seen) << f << " published no status after its restart";
   EXPECT_EQ(terms_go_forward(watch), "");
   EXPECT_EQ(acks_never_go_back(watch), "");
   stop_replicas_and_check_journals("bridge/laptop", 21, 20);

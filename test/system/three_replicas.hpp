@@ -108,10 +108,11 @@ class ThreeReplicaTest : public ReorgdSystemTest {
   // For the old-journal tests: once the cluster has settled, follower f is stopped (SIGTERM, it
   // must exit 0), its journal copied to dir_/old-f.db and f started again; then `patrols(5)`,
   // the cluster moved to a term above `first`'s (its leader killed and restarted), `patrols(5)`
-  // again, and settled. Returns the copy's path and the leader of the higher term; nothing (the
-  // failure reported) when a step did not happen in time.
+  // again, and settled. Returns the copy's path, the term stored in it and the leader of the
+  // higher term; nothing (the failure reported) when a step did not happen in time.
   struct OldJournal {
     std::string path;
+    std::uint64_t term = 0;  // the copy's current term, read from the file
     Status leader;
   };
   std::optional<OldJournal> old_journal_then_higher_term(const std::string& f, const Status& first, const Child& watch,
@@ -126,8 +127,15 @@ class ThreeReplicaTest : public ReorgdSystemTest {
       ADD_FAILURE() << f << " status " << status;
       return std::nullopt;
     }
-    OldJournal out{dir_ + "/old-" + f + ".db", first};
+    OldJournal out{dir_ + "/old-" + f + ".db", 0, first};
     copy_journal(journal_of(f), out.path);
+    {
+      auto copy = reorg::raft::SqliteRaftStore::open(out.path);
+      if (!copy) return fails("the copy of the journal does not open");
+      auto loaded = (*copy)->load();
+      if (!loaded) return fails("the copy of the journal does not load");
+      out.term = loaded->term;
+    }
     start_replica(f);
     if (!patrols(5)) return fails("inputs after the copy were not acknowledged");
     stop_replica(first.replica, SIGKILL);
