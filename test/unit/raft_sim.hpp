@@ -99,6 +99,7 @@ struct Client {
   std::set<std::int64_t> acked;                   // the n of acknowledged inputs
   std::set<std::int64_t> sent;
   std::uint64_t highest_term_seen = 0;
+  std::uint64_t highest_watermark = 0;  // of the acks it took (its incarnation, terms >= the highest seen)
 };
 
 struct Options {
@@ -360,6 +361,11 @@ class Cluster {
       if (c.source != a.source || c.incarnation != a.incarnation) continue;
       if (a.term < c.highest_term_seen) continue;  // an older leader's
       c.highest_term_seen = a.term;
+      if (a.watermark < c.highest_watermark) {
+        problems_.push_back(fmt::format("t={} {}: ack went back from {} to {} (term {}, r{})", now_, c.source,
+                                        c.highest_watermark, a.watermark, a.term, server + 1));
+      }
+      c.highest_watermark = std::max(c.highest_watermark, a.watermark);
       for (auto it = c.unacked.begin(); it != c.unacked.end() && it->first <= a.watermark;) {
         c.acked.insert(it->second);
         acked_by_[it->second] = server;

@@ -126,6 +126,9 @@ struct ReorgNode::Impl {
   std::map<GoalId, Assignment> published_assignments;
   std::deque<std::uint64_t> final_goals;  // registered final goal instances, oldest first
   std::unordered_set<std::uint64_t> final_goal_set;
+  // The last ack written per sender in this term (incarnation, watermark): write_ack.
+  std::map<std::string, std::pair<std::uint64_t, std::uint64_t>> acked;
+  static constexpr std::size_t kMaxAckedSenders = 65'536;
   std::int64_t last_stuck_log_ms = 0;
 
   // Digests: computed once the applied index has stood still digest_quiet_ms.
@@ -466,6 +469,7 @@ void ReorgNode::Impl::step_down() {
   // The new leader's writers own every instance it writes; this replica's stop here.
   final_goals.clear();
   final_goal_set.clear();
+  acked.clear();
   acks_writer.reset();
   assignments_writer.reset();
   goals_writer.reset();
@@ -494,8 +498,23 @@ Result<void> ReorgNode::Impl::unregister_goal(std::uint64_t id) {
   return goals_writer->unregister(*key);
 }
 
+// A sender's acks from this leader never go back: one lower than the last written for the same
+// incarnation (results drained after a duplicate's ack from a later state) says nothing new.
 Result<void> ReorgNode::Impl::write_ack(const Ack& a) {
   if (!acks_writer) return {};
+  if (a.min_incarnation == 0) {
+    auto [it, fresh] = acked.try_emplace(a.source, a.incarnation, a.watermark);
+    if (!fresh) {
+      auto& [incarnation, watermark] = it->second;
+      if (incarnation == a.incarnation && a.watermark < watermark) return {};
+      incarnation = a.incarnation;
+      watermark = a.watermark;
+    }
+    if (acked.size() > kMaxAckedSenders) {
+      std::erase_if(acked, [&](const auto& e) { return !state().sender(e.first).has_value(); });
+      if (acked.size() > kMaxAckedSenders) acked.clear();  // (more live senders than the table holds)
+    }
+  }
   auto w = wire::to_wire(wire::AckMessage{wire::SenderId{a.source}, a.watermark, led_term,
                                           wire::ReplicaId{config.replica_id}, a.rejected_seq, a.reason, a.incarnation,
                                           a.min_incarnation});
@@ -768,7 +787,8 @@ Result<void> ReorgNode::iterate() {
     for (const std::string& line : out.log) n.log(line);
     return fail(ErrorCode::kIo, "{}", *out.fatal);  // cadre-reorgd exits 1; systemd restarts it
   }
-  out.acks.insert(out.acks.begin(), early.acks.begin(), early.acks.end());
+  // The duplicates' acks (from the state before the step) after the step's own.
+  out.acks.insert(out.acks.end(), early.acks.begin(), early.acks.end());
   out.log.insert(out.log.begin(), early.log.begin(), early.log.end());
   if (auto ok = n.keep_alive(); !ok) return ok;
   if (auto ok = n.publish(out); !ok) return ok;

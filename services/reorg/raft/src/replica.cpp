@@ -23,8 +23,10 @@ void Replica::offer(Envelope e, ReplicaOutput& out) {
   const std::uint64_t seq = e.seq;
   const std::uint64_t incarnation = e.incarnation;
   auto r = intake_.offer(std::move(e), state(), clock_());
-  if (r.what == Intake::Offer::kDuplicate && r.ack) {
-    Ack a = *r.ack;  // the applied state covers it: committed
+  if (r.what == Intake::Offer::kDuplicate && r.ack && ready_) {
+    // The applied state covers it: committed. (Not before the barrier: until then the state may
+    // lag behind what the previous leader acknowledged.)
+    Ack a = *r.ack;
     a.term = led_term_;
     out.acks.push_back(std::move(a));
   } else if (r.what == Intake::Offer::kDropped) {
@@ -120,6 +122,7 @@ void Replica::follow_leadership(ReplicaOutput& out) {
   if (!leader || led_term_ != 0) return;
   led_term_ = term;
   ready_ = false;
+  barrier_index_ = 0;
   in_flight_ = 0;
   observing_ = false;
   observation_seq_ = 0;
@@ -145,6 +148,7 @@ void Replica::barrier(ReplicaOutput& out) {
       return;
     }
     ready_ = true;
+    barrier_index_ = *r;
     publish_all_pending_ = true;
   });
   if (!ok) {
@@ -226,6 +230,11 @@ void Replica::drain(ReplicaOutput& out) {
     out.notices.insert(out.notices.end(), a.report.notices.begin(), a.report.notices.end());
     out.archived.insert(out.archived.end(), a.archived.begin(), a.archived.end());
     if (led_term_ == 0) continue;
+    // Only commands after this term's barrier: this leader proposed them. The results of earlier
+    // entries (an old leader's, applied here on catching up) were acknowledged by that leader or
+    // will be from the applied state when their senders resend; acking them now would send a
+    // sender watermarks below those it already has from this term's duplicate acks.
+    if (!ready_ || index <= barrier_index_) continue;
     for (Ack& ack : a.acks) {
       if (ack.source.rfind("reorgd/", 0) == 0) continue;  // the leaders' own observations
       ack.term = led_term_;

@@ -13,7 +13,9 @@
 //   send(out.acks); publish(out.goals_changed / out.publish_all); archive(out.archived);
 //
 // The rule this class exists for: an ack leaves only for an input whose command was applied
-// after Raft committed it (or, for a duplicate, that the applied state already covers).
+// after Raft committed it (or, for a duplicate, that the applied state already covers). A
+// leader acks the results of its own commands only (those after its term's barrier), so that a
+// sender's acks from one leader never go back.
 // `unsafe_ack_before_commit` breaks that rule on purpose (acks at proposal time, as the old
 // protocol did), so that a test can show its checker catches the loss.
 // Thread-safety: none; one thread owns it.
@@ -109,6 +111,7 @@ class Replica {
   Intake intake_;
   std::uint64_t led_term_ = 0;  // the term this replica leads (0: it does not)
   bool ready_ = false;          // that term's barrier has applied
+  std::uint64_t barrier_index_ = 0;  // its log index
   bool publish_all_pending_ = false;
   bool barrier_pending_ = false;  // this term's barrier is proposed and not yet applied
   std::size_t in_flight_ = 0;
