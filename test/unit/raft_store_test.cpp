@@ -19,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include "cadre/reorg/journal/sqlite_raft_store.hpp"
@@ -783,6 +784,53 @@ TEST_F(SqliteRaftStoreTest, ArchivingAGoalAgainWithAnotherDocumentIsAConflictAnd
   auto all = s->archived_goals(0, 10);
   ASSERT_TRUE(all);
   EXPECT_EQ(*all, std::vector<std::string>{"c"});
+}
+
+// Retention: the newest goals stay; the table never passes keep + slack (64 here); a reopened
+// store (its count unknown) counts once and trims on the next batch; a failed batch trims nothing.
+TEST_F(SqliteRaftStoreTest, GoalArchiveRetentionKeepsTheNewestGoalsWithinItsSlack) {
+  auto rows = [](SqliteRaftStore& s) {
+    auto all = s.archived_goals(0, 1'000'000);
+    return all ? all->size() : std::size_t{0};
+  };
+  auto first_doc = [](SqliteRaftStore& s) {
+    auto one = s.archived_goals(0, 1);
+    return one && !one->empty() ? one->front() : std::string{};
+  };
+  {
+    auto s = open_ok(db());
+    ASSERT_NE(s, nullptr);
+    std::uint64_t id = 0;
+    for (int batch = 0; batch < 50; ++batch) {
+      std::vector<std::pair<std::uint64_t, std::string>> docs;
+      for (int i = 0; i < 10; ++i, ++id) docs.emplace_back(id + 1, fmt::format("g{}", id + 1));
+      ASSERT_TRUE(s->archive_goals(docs));
+    }
+    EXPECT_EQ(rows(*s), 500U) << "no retention: every goal kept";
+    s->set_archive_retention(100);
+    for (int batch = 0; batch < 30; ++batch) {
+      std::vector<std::pair<std::uint64_t, std::string>> docs;
+      for (int i = 0; i < 10; ++i, ++id) docs.emplace_back(id + 1, fmt::format("g{}", id + 1));
+      ASSERT_TRUE(s->archive_goals(docs));
+      EXPECT_LE(rows(*s), 164U) << "after batch " << batch;
+      EXPECT_GE(rows(*s), 100U) << "after batch " << batch;
+    }
+    // The newest are the ones kept: 800 was the last id.
+    auto tail = s->archived_goals(700, 1000);
+    ASSERT_TRUE(tail);
+    EXPECT_EQ(tail->size(), 100U);
+    EXPECT_EQ(tail->back(), "g800");
+    const auto kept = rows(*s);
+    auto r = s->archive_goals({{801, "g801"}, {800, "another"}});
+    ASSERT_FALSE(r) << "goal 800 archived again with another document";
+    EXPECT_EQ(rows(*s), kept) << "a failed batch writes and deletes nothing";
+  }
+  auto s = open_ok(db());
+  ASSERT_NE(s, nullptr);
+  s->set_archive_retention(10);
+  ASSERT_TRUE(s->archive_goals({{801, "g801"}}));
+  EXPECT_EQ(rows(*s), 10U) << "a reopened store counts its archive and trims it at once";
+  EXPECT_EQ(first_doc(*s), "g792");
 }
 
 }  // namespace

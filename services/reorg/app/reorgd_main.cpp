@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   unsigned election_ms = 300, heartbeat_ms = 50;
   std::uint32_t domain = 0;
   std::size_t final_goals = 4096;
+  std::uint64_t archived_goals = 100'000;
   std::int64_t final_age_s = 600, sender_expiry_s = 3600;
   CLI::App app{"cadre-reorgd: one replica of the reorganization service (goal reasoning, organization model,\n"
                "reorganization, organizational reasoning) on Cyclone DDS. The replicas agree through Raft\n"
@@ -70,6 +71,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--keep-final-s", final_age_s, "and for at most this many seconds")
       ->capture_default_str()->check(CLI::Range(std::int64_t{1}, std::int64_t{31536000}));
+  app.add_option("--archive-goals", archived_goals,
+                 "the journal's goal archive keeps about this many of the newest archived goals (some 200 bytes\n"
+                 "each); older ones are deleted. 0 keeps every one (the journal then grows without bound)")
+      ->capture_default_str();
   app.add_option("--sender-expiry-s", sender_expiry_s,
                  "a sender unseen this long is forgotten (it must then start a new incarnation)")
       ->capture_default_str()->check(CLI::Range(std::int64_t{1}, std::int64_t{31536000}));
@@ -120,6 +125,7 @@ int main(int argc, char** argv) {
   config.retention.final_goals = final_goals;
   config.retention.final_age_ms = final_age_s * 1000;
   config.retention.sender_expiry_ms = sender_expiry_s * 1000;
+  config.archived_goals = archived_goals;
 
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);

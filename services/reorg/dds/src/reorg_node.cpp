@@ -207,6 +207,7 @@ Result<void> ReorgNode::Impl::open_journal() {
   auto s = raft::SqliteRaftStore::open(config.journal_path);
   if (!s) return fail(s.error().code, "journal {}: {}", config.journal_path, s.error().message);
   store = std::move(*s);
+  store->set_archive_retention(config.archived_goals);
   auto first = ReplicatedState::start(config.org, config.team.value_or(std::vector<Agent>{}), config.retention);
   if (!first) return fail(first.error().code, "start: {}", first.error().message);
   initial.emplace(std::move(*first));

@@ -436,12 +436,16 @@ Result<void> SqliteRaftStore::archive_goals(const std::vector<std::pair<std::uin
   if (auto ok = insert.ready(); !ok) return ok;
   Statement existing{db_, "SELECT doc FROM goal_archive WHERE goal_id = ?1", who_};
   if (auto ok = existing.ready(); !ok) return ok;
+  std::uint64_t inserted = 0;
   for (const auto& [id, doc] : docs) {
     if (auto ok = bind_u64(db_, insert.get(), 1, id, who_); !ok) return ok;
     if (auto ok = bind_text(db_, insert.get(), 2, doc, who_); !ok) return ok;
     if (auto ok = check(db_, sqlite3_step(insert.get()), fmt::format("archive goal {}", id), who_); !ok) return ok;
     sqlite3_reset(insert.get());
-    if (sqlite3_changes(db_) == 1) continue;
+    if (sqlite3_changes(db_) == 1) {
+      ++inserted;
+      continue;
+    }
     // Already archived (or twice in this batch): the same document is fine, another is a conflict.
     if (auto ok = bind_u64(db_, existing.get(), 1, id, who_); !ok) return ok;
     auto row = next_row(db_, existing, "read an archived goal", who_);
@@ -450,7 +454,41 @@ Result<void> SqliteRaftStore::archive_goals(const std::vector<std::pair<std::uin
     sqlite3_reset(existing.get());
     if (!same) return fail(ErrorCode::kConflict, "{}: goal {} is already archived with another document", who_, id);
   }
-  return tx.commit();
+  if (archive_keep_ > 0) {
+    auto trimmed = trim_archive(inserted);
+    if (!trimmed) {
+      archive_rows_.reset();
+      return trimmed;
+    }
+  }
+  auto ok = tx.commit();
+  if (!ok) archive_rows_.reset();
+  return ok;
+}
+
+// Inside archive_goals' transaction: the oldest rows past the retention go.
+Result<void> SqliteRaftStore::trim_archive(std::uint64_t inserted) {
+  if (!archive_rows_) {
+    Statement count{db_, "SELECT count(*) FROM goal_archive", who_};
+    if (auto ok = count.ready(); !ok) return ok;
+    auto row = next_row(db_, count, "count archived goals", who_);
+    if (!row) return std::unexpected(row.error());
+    archive_rows_ = *row ? column_u64(count.get(), 0) : 0;
+  } else {
+    *archive_rows_ += inserted;
+  }
+  const std::uint64_t slack = std::max<std::uint64_t>(archive_keep_ / 16, 64);
+  if (*archive_rows_ <= archive_keep_ + slack) return {};
+  const std::uint64_t excess = *archive_rows_ - archive_keep_;
+  Statement trim{db_,
+                 "DELETE FROM goal_archive WHERE goal_id < (SELECT goal_id FROM goal_archive ORDER BY goal_id LIMIT 1 "
+                 "OFFSET ?1)",
+                 who_};
+  if (auto ok = trim.ready(); !ok) return ok;
+  if (auto ok = bind_u64(db_, trim.get(), 1, excess, who_); !ok) return ok;
+  if (auto ok = check(db_, sqlite3_step(trim.get()), "trim the goal archive", who_); !ok) return ok;
+  *archive_rows_ -= static_cast<std::uint64_t>(sqlite3_changes(db_));
+  return {};
 }
 
 Result<std::vector<std::string>> SqliteRaftStore::archived_goals(std::uint64_t after_id, std::size_t limit) {

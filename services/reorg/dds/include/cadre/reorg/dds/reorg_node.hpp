@@ -66,6 +66,8 @@ struct NodeConfig {
   // The leader's goals writer keeps this many final goals registered, for readers that join
   // late; older ones are unregistered (the state keeps them until its retention lets them go).
   std::size_t kept_final_goals = 4096;
+  // The journal's goal archive keeps about this many of the newest archived goals (0: all).
+  std::uint64_t archived_goals = 100'000;
   std::size_t max_inputs_per_command = 4096;
   std::size_t max_in_flight = 4;  // commands proposed and not yet applied
   std::function<std::int64_t()> clock{};      // ms, monotonic; default steady_clock

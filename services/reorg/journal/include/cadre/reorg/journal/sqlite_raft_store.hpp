@@ -62,8 +62,14 @@ class SqliteRaftStore final : public RaftStore {
 
   // The goal archive (not part of the port): documents of goals the service no longer keeps in
   // its state, by goal id. One transaction for the whole batch. Archiving a goal again with the
-  // same document is a no-op; with a different one it is kConflict (nothing written).
+  // same document is a no-op; with a different one it is kConflict (nothing written). With a
+  // retention set, the same transaction then deletes the oldest documents (lowest goal ids) past it.
   [[nodiscard]] Result<void> archive_goals(const std::vector<std::pair<std::uint64_t, std::string>>& docs);
+  // Keeps about the newest `keep` archived goals (0: all of them, unbounded). The table may
+  // exceed `keep` by a slack of max(keep / 16, 64) rows between trims, so that a trim is one
+  // DELETE per slack's worth of goals, not one per batch.
+  void set_archive_retention(std::uint64_t keep) { archive_keep_ = keep; }
+  [[nodiscard]] std::uint64_t archive_retention() const { return archive_keep_; }
   // Up to `limit` documents of goals with id > after_id, in id order (pages: pass the last id seen).
   [[nodiscard]] Result<std::vector<std::string>> archived_goals(std::uint64_t after_id, std::size_t limit);
 
@@ -75,11 +81,14 @@ class SqliteRaftStore final : public RaftStore {
   [[nodiscard]] const std::string& path() const { return path_; }
 
  private:
+  Result<void> trim_archive(std::uint64_t inserted);
   SqliteRaftStore(sqlite3* db, std::string path);
   Result<void> prepare_schema();
   Result<void> exec(const char* sql);
   sqlite3* db_;
   std::string path_;
+  std::uint64_t archive_keep_ = 0;
+  std::optional<std::uint64_t> archive_rows_;  // counted once, then kept up to date; unknown after a failure
   std::string who_;  // "raft store '<path>'", the prefix of every message
 };
 
