@@ -91,7 +91,7 @@ TEST_F(Control, LostAgentsGoalsAreReassignedAndOthersStay) {
   auto r = cc_.apply(AgentLost{AgentId{"r1"}});
   ASSERT_TRUE(r);
   EXPECT_TRUE(r->reorganized);
-  EXPECT_EQ(r->mode, ReorgMode::kPartial);
+  EXPECT_EQ(r->mode, StepMode::kPartial);
   for (const auto& a : cc_.assignments()) EXPECT_NE(a.agent.value(), "r1");
   for (const auto& a : before) {
     if (a.agent.value() == "r1") continue;

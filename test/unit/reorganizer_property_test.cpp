@@ -173,6 +173,24 @@ bool check_instance(Instance& in, std::uint64_t seed) {
   }
   EXPECT_THAT(check_policies(problem, *result), IsEmpty());
   EXPECT_THAT(check_policies(problem, *reference), IsEmpty());
+  EXPECT_EQ(result->gap, 0);
+  if (in.org.policies.assignment.one_role_per_agent) {
+    // The former GLPK path, still available for comparison, agrees on every criterion.
+    ReorgProblem glpk = problem;
+    glpk.one_role_method = OneRoleMethod::kGlpk;
+    const auto mip = reorganize(glpk);
+    EXPECT_TRUE(mip.has_value()) << (mip ? "" : mip.error().message);
+    if (mip) {
+      EXPECT_EQ(mip->oaf, reference->oaf);
+      if (pol.stability) {
+        EXPECT_EQ(mip->moved, reference->moved);
+      }
+      if (pol.least_workload) {
+        EXPECT_EQ(mip->workload, reference->workload);
+      }
+      EXPECT_THAT(check_policies(problem, *mip), IsEmpty());
+    }
+  }
 
   ReorgProblem shuffled = problem;
   std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);

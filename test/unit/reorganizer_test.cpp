@@ -328,7 +328,7 @@ TEST(Reorganizer, PartialDropsCurrentAssignmentsBeyondNewLimitInGoalOrder) {
   EXPECT_EQ(r.moved, 1);
 }
 
-TEST(Reorganizer, OneRolePerAgentUsesMipAndOneRolePerAgent) {
+TEST(Reorganizer, OneRolePerAgentUsesBranchAndBoundAndOneRolePerAgent) {
   Organization org = two_role_org();
   org.policies.assignment.one_role_per_agent = true;
   // Both agents are good at everything; without the policy each could mix roles.
@@ -339,7 +339,8 @@ TEST(Reorganizer, OneRolePerAgentUsesMipAndOneRolePerAgent) {
 
   const ReorgResult r = solve(problem);
 
-  EXPECT_EQ(r.solver, "mip");
+  EXPECT_EQ(r.solver, "bnb");
+  EXPECT_EQ(r.gap, 0);
   // Best: one agent patrols both, the other inspects both: 1 + 1 + 1 + 0.9 (b inspects) or
   // 1 + 1 + 1 + 1 with a inspecting and b patrolling.
   EXPECT_EQ(r.oaf, 4'000'000);

@@ -13,6 +13,7 @@ cadre_add_library(NAME reorg_core
     src/reorganizer.cpp
     src/reorganizer_flow.cpp
     src/reorganizer_mip.cpp
+    src/reorganizer_bnb.cpp
     src/reorganizer_exhaustive.cpp
   PUBLIC_DEPS cadre::common nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::LEMON cadre::glpk)

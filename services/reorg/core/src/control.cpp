@@ -11,6 +11,15 @@ struct Overloaded : Ts... {
 };
 }  // namespace
 
+std::string_view to_string(StepMode m) {
+  switch (m) {
+    case StepMode::kNone: return "none";
+    case StepMode::kPartial: return "partial";
+    case StepMode::kFull: return "full";
+  }
+  return "none";
+}
+
 std::string describe(const Input& in) {
   return std::visit(
       Overloaded{
@@ -37,6 +46,7 @@ std::string describe(const Input& in) {
 struct ControlComponent::Plan {
   ActiveChanges goals;
   bool agents_or_policies_changed = false;
+  bool potentials_stale = false;  // a possesses change: kept assignments' potentials recomputed
   std::optional<ReorgMode> forced_mode;
   std::set<GoalId> orphaned;  // assignments to drop and place again
   std::vector<std::pair<std::string, std::string>> notices;  // (on, text)
@@ -142,6 +152,7 @@ Result<void> ControlComponent::defer(const Input& input) {
   append(into.goals.created, p->goals.created);
   append(into.goals.changed, p->goals.changed);
   into.agents_or_policies_changed = into.agents_or_policies_changed || p->agents_or_policies_changed;
+  into.potentials_stale = into.potentials_stale || p->potentials_stale;
   if (p->forced_mode) {
     into.forced_mode = into.forced_mode == ReorgMode::kFull ? ReorgMode::kFull : *p->forced_mode;
   }
@@ -218,6 +229,7 @@ Result<ControlComponent::Plan> ControlComponent::plan(const Input& input) {
             const double before = (*rec)->agent.possesses[c.capability];
             (*rec)->agent.possesses[c.capability] = c.value;
             p.agents_or_policies_changed = c.value > before;  // an improvement can help unassigned goals
+            p.potentials_stale = c.value != before;
             // Assignments this agent can no longer pursue well enough are orphaned.
             const double threshold = org_->policies.reorganization.degrade_threshold;
             for (const auto& a : assignments_) {
@@ -350,6 +362,20 @@ bool ControlComponent::is_active_leaf(GoalId id) const {
   return it != active_.end() && it->id == id;
 }
 
+void ControlComponent::refresh_potentials(StepReport& report) {
+  for (Assignment& a : assignments_) {
+    const auto rec = agents_.find(a.agent);
+    const Role* role = org_->find_role(a.role);
+    const GoalInstance* g = tree_->find(a.goal);
+    const Score now = rec == agents_.end() || role == nullptr || g == nullptr
+                          ? 0
+                          : org_->potential(rec->second.agent, *role, g->cls);
+    if (now == a.potential) continue;
+    a.potential = now;
+    report.updated.push_back(a);
+  }
+}
+
 Result<StepReport> ControlComponent::run(Plan plan) {
   StepReport report;
   report.goals = plan.goals;
@@ -392,11 +418,13 @@ Result<StepReport> ControlComponent::run(Plan plan) {
     active_ = std::move(problem.goals);
     std::vector<Assignment> before = std::move(problem.current);
     report.reorganized = true;
-    report.mode = problem.mode;
+    report.mode = problem.mode == ReorgMode::kFull ? StepMode::kFull : StepMode::kPartial;
     if (!result) {
       report.notices.push_back({"reorganized", "escalate", "reorganization failed: " + result.error().message});
       assignments_ = std::move(before);
+      refresh_potentials(report);
     } else {
+      report.gap = result->gap;
       std::vector<Assignment>& now = result->assignments;
       if (!std::is_sorted(before.begin(), before.end(), by_goal)) std::sort(before.begin(), before.end(), by_goal);
       if (!std::is_sorted(now.begin(), now.end(), by_goal)) std::sort(now.begin(), now.end(), by_goal);
@@ -409,12 +437,16 @@ Result<StepReport> ControlComponent::run(Plan plan) {
           report.added.push_back(a);
           if (had_one) report.withdrawn.push_back(before[i]);
           potential_when_assigned_[a.goal] = a.potential;
+        } else if (before[i].potential != a.potential) {
+          report.updated.push_back(a);  // the reorganizer returns current potentials
         }
         if (had_one) ++i;
       }
       while (i < before.size()) report.withdrawn.push_back(before[i++]);
       assignments_ = std::move(now);
     }
+  } else if (plan.potentials_stale) {
+    refresh_potentials(report);
   }
   std::sort(report.withdrawn.begin(), report.withdrawn.end());
   for (GoalId id : plan.goals.removed) potential_when_assigned_.erase(id);

@@ -263,9 +263,13 @@ Result<ReorgResult> reorganize(const ReorgProblem& problem) {
   if (!prepared) return std::unexpected(prepared.error());
   const detail::Prepared& p = *prepared;
   if (p.one_role()) {
-    auto picks = detail::solve_mip(p);
-    if (!picks) return std::unexpected(picks.error());
-    return p.to_result(*picks, "mip");
+    const bool glpk = problem.one_role_method == OneRoleMethod::kGlpk;
+    auto answer = glpk ? detail::solve_mip(p, problem.work_limit) : detail::solve_bnb(p, problem.work_limit);
+    if (!answer) return std::unexpected(answer.error());
+    ReorgResult out = p.to_result(answer->picks, glpk ? "mip" : "bnb");
+    out.gap = answer->gap;
+    out.work = answer->work;
+    return out;
   }
   auto picks = detail::solve_flow(p);
   if (!picks) return std::unexpected(picks.error());

@@ -140,7 +140,15 @@ class Prepared {
 // or a role index) restricts the roles an agent may use; the MIP uses it to finish its answer.
 [[nodiscard]] Result<std::vector<Pick>> solve_flow(const Prepared& p,
                                                    const std::vector<int>* role_filter = nullptr);
-[[nodiscard]] Result<std::vector<Pick>> solve_mip(const Prepared& p);
+// The one-role solvers (reorganizer_bnb.cpp, reorganizer_mip.cpp): the picks, the proven oaf
+// gap (0: optimal) and the work done. `work_limit`: flow solves (bnb) or GLPK nodes (mip).
+struct OneRoleAnswer {
+  std::vector<Pick> picks;
+  Score gap = 0;
+  std::int64_t work = 0;
+};
+[[nodiscard]] Result<OneRoleAnswer> solve_bnb(const Prepared& p, std::int64_t work_limit);
+[[nodiscard]] Result<OneRoleAnswer> solve_mip(const Prepared& p, std::int64_t work_limit);
 [[nodiscard]] Result<std::vector<Pick>> solve_exhaustive(const Prepared& p);
 
 }  // namespace cadre::reorg::detail

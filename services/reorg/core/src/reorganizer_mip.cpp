@@ -1,5 +1,7 @@
-// The MIP solver (one_role_per_agent): GLPK branch-and-cut chooses each agent's role; the flow
-// solver, restricted to those roles, then places the goals.
+// The MIP solver (one_role_per_agent, OneRoleMethod::kGlpk, kept for comparison with the branch
+// and bound of reorganizer_bnb.cpp): GLPK branch-and-cut chooses each agent's role; the flow
+// solver, restricted to those roles, then places the goals. Its search is limited in GLPK
+// branch-and-bound nodes (counted in a callback), never in time.
 //
 // Model (goals grouped as in the flow solver, so interchangeable goals are one integer count):
 //   x[a,r,grp]  integer, goals of group grp that agent a pursues in role r (a "keep" copy counts
@@ -31,8 +33,17 @@ namespace cadre::reorg::detail {
 namespace {
 
 inline constexpr double kExactDoubleLimit = 9007199254740992.0;  // 2^53
-inline constexpr int kTimeLimitMs = 60'000;
 inline constexpr std::size_t kMaxColumns = 200'000;
+
+struct NodeBudget {
+  std::int64_t limit = 0;
+  std::int64_t nodes = 0;
+};
+
+void count_nodes(glp_tree* tree, void* info) {
+  auto* budget = static_cast<NodeBudget*>(info);
+  if (glp_ios_reason(tree) == GLP_ISELECT && ++budget->nodes > budget->limit) glp_ios_terminate(tree);
+}
 
 struct ProbDeleter {
   void operator()(glp_prob* p) const { glp_delete_prob(p); }
@@ -50,9 +61,9 @@ struct Column {
 
 class MipSolver {
  public:
-  explicit MipSolver(const Prepared& p) : p_(p) {}
+  MipSolver(const Prepared& p, std::int64_t work_limit) : p_(p) { budget_.limit = std::max<std::int64_t>(1, work_limit); }
 
-  Result<std::vector<Pick>> run() {
+  Result<OneRoleAnswer> run() {
     build_groups();
     build_columns();
     std::vector<int> filter(static_cast<std::size_t>(p_.agent_count()), kNoRole);
@@ -71,7 +82,9 @@ class MipSolver {
         if (r != kNone) filter[static_cast<std::size_t>(a)] = r;
       }
     }
-    return solve_flow(p_, &filter);
+    auto picks = solve_flow(p_, &filter);
+    if (!picks) return std::unexpected(picks.error());
+    return OneRoleAnswer{.picks = std::move(*picks), .gap = 0, .work = budget_.nodes};
   }
 
  private:
@@ -279,11 +292,12 @@ class MipSolver {
     parm.mip_gap = 0.0;
     parm.tol_int = 1e-9;
     parm.tol_obj = std::min(1e-7, 0.25 / (1.0 + range));  // prune only what is worse by a unit
-    parm.tm_lim = kTimeLimitMs;
+    parm.cb_func = count_nodes;
+    parm.cb_info = &budget_;
     const int rc = glp_intopt(lp.get(), &parm);
-    if (rc == GLP_ETMLIM) {
-      return fail(ErrorCode::kTooLarge, "reorganize: the one-role MIP did not finish in {} s",
-                  kTimeLimitMs / 1000);
+    if (rc == GLP_ESTOP) {
+      return fail(ErrorCode::kTooLarge, "reorganize: the one-role MIP did not finish within {} nodes",
+                  budget_.limit);
     }
     if (rc != 0 || glp_mip_status(lp.get()) != GLP_OPT) {
       return fail(ErrorCode::kInternal, "reorganize: GLPK failed (glp_intopt {}, status {})", rc,
@@ -307,12 +321,13 @@ class MipSolver {
   std::int64_t keep_total_ = 0;
   std::int64_t x_count_ = 0;
   Score gcd_ = 1;
+  NodeBudget budget_;
 };
 
 }  // namespace
 
-Result<std::vector<Pick>> solve_mip(const Prepared& p) {
-  MipSolver solver(p);
+Result<OneRoleAnswer> solve_mip(const Prepared& p, std::int64_t work_limit) {
+  MipSolver solver(p, work_limit);
   return solver.run();
 }
 

@@ -13,7 +13,7 @@ void add_flags(CLI::App& app, PlanOptions& o) {
   app.add_option("--scenario", o.scenario, "scenario file: the steps to run after the initial trigger (YAML)");
   app.add_flag("--json", o.json, "print one JSON object per step (JSON Lines) instead of tables");
   app.add_flag("--keep-going", o.keep_going, "report a rejected step and go on with the next one");
-  app.add_flag("--no-warnings", o.quiet_warnings, "do not print the organization's warnings");
+  app.add_flag("--no-warnings", o.quiet_warnings, "do not print the organization's and the team's warnings");
   app.footer(
       "Exit codes: 0 all steps applied, 1 a scenario step was rejected, 2 bad command line or input file.\n"
       "Example: cadre-plan --org config/organizations/ied.yaml --team config/teams/lab.yaml \\\n"
@@ -30,10 +30,14 @@ int run_plan(const PlanOptions& o, std::FILE* out, std::FILE* err) {
   if (!o.quiet_warnings) {
     for (const auto& w : warnings) fmt::print(err, "{}\n", to_string(w));
   }
-  auto team = config::load_team(o.team, *org);
+  warnings.clear();
+  auto team = config::load_team(o.team, *org, &warnings);
   if (!team) {
     fmt::print(err, "{}\n", team.error().message);
     return 2;
+  }
+  if (!o.quiet_warnings) {
+    for (const auto& w : warnings) fmt::print(err, "{}\n", to_string(w));
   }
   std::optional<config::Scenario> scenario;
   if (!o.scenario.empty()) {

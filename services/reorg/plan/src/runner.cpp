@@ -170,6 +170,8 @@ nlohmann::json render_json(const StepRecord& r) {
   nlohmann::json added = nlohmann::json::array(), withdrawn = nlohmann::json::array();
   for (const auto& a : r.report.added) added.push_back(assignment_json(a));
   for (const auto& a : r.report.withdrawn) withdrawn.push_back(assignment_json(a));
+  nlohmann::json updated = nlohmann::json::array();
+  for (const auto& a : r.report.updated) updated.push_back(assignment_json(a));
   nlohmann::json unassigned = nlohmann::json::array();
   for (GoalId id : r.report.unassignable) unassigned.push_back(id.value);
   nlohmann::json notices = nlohmann::json::array();
@@ -183,7 +185,8 @@ nlohmann::json render_json(const StepRecord& r) {
           {"assignments", assignments}, {"oaf", to_double(r.report.oaf)},
           {"unassigned", unassigned},   {"reorganized", r.report.reorganized},
           {"mode", std::string{to_string(r.report.mode)}}, {"added", added},
-          {"withdrawn", withdrawn},     {"notices", notices},
+          {"withdrawn", withdrawn},     {"updated", updated},
+          {"gap", to_double(r.report.gap)}, {"notices", notices},
           {"agents", agents}};
 }
 
@@ -210,7 +213,12 @@ std::string render_text(const StepRecord& r) {
                        format_score(a.potential));
   }
   out += fmt::format("oaf {}", format_score(r.report.oaf));
-  if (r.report.reorganized) out += fmt::format("   ({} reorganization)", to_string(r.report.mode));
+  if (r.report.reorganized) {
+    out += fmt::format("   ({} reorganization)", to_string(r.report.mode));
+  } else {
+    out += "   (no reorganization)";
+  }
+  if (r.report.gap > 0) out += fmt::format("   optimality gap at most {} (work limit reached)", format_score(r.report.gap));
   out += "\n";
   if (!r.report.unassignable.empty()) {
     std::vector<std::string> ids;

@@ -19,7 +19,8 @@
 //    `on_change` mode (partial by default: only new and orphaned goals move);
 //  - goals leave Active: their assignments are withdrawn;
 //  - a possesses change: assignments whose potential became 0, or fell below
-//    degrade_threshold x what it was when assigned, are orphaned and placed again;
+//    degrade_threshold x what it was when assigned, are orphaned and placed again; the others
+//    keep their agent and role with their potential recomputed (StepReport::updated);
 //  - a goal that no live agent can pursue is reported (behavioural policy `unassignable`,
 //    e.g. escalate to the operator) and retried at every later reorganization.
 //
@@ -70,15 +71,31 @@ struct Notice {
   std::string text;
 };
 
+// Whether a step re-optimized the assignment set, and how: kNone when the reorganizer did not
+// run (the assignments are then the previous ones, with their potentials brought up to date).
+enum class StepMode { kNone, kPartial, kFull };
+[[nodiscard]] std::string_view to_string(StepMode m);
+
+// What one step did. The potentials of `added`, `updated` and of assignments() are always the
+// current ones (recomputed on every possesses, policy or agent change), and `oaf` is their sum,
+// whether or not the step reorganized.
 struct StepReport {
   ActiveChanges goals;                 // changes to the Active set
-  bool reorganized = false;
-  ReorgMode mode = ReorgMode::kPartial;
-  std::vector<Assignment> added;       // new or changed assignments, in goal order
+  bool reorganized = false;            // the reorganizer ran (mode != kNone)
+  StepMode mode = StepMode::kNone;
+  std::vector<Assignment> added;       // new assignments, or kept goals on another agent or role, in goal order
   std::vector<Assignment> withdrawn;   // assignments that ended, in goal order
+  std::vector<Assignment> updated;     // kept as they were but with a new potential, in goal order
   std::vector<GoalId> unassignable;    // active leaves with no assignment now
   std::vector<Notice> notices;
   Score oaf = 0;
+  // When the reorganizer ran and stopped at its work limit (one role per agent): how much more
+  // oaf an optimal assignment set could have at most (ReorgResult::gap); 0 when proven optimal.
+  Score gap = 0;
+  // True when the published assignment set differs from the previous one in any way.
+  [[nodiscard]] bool assignments_changed() const {
+    return !added.empty() || !withdrawn.empty() || !updated.empty();
+  }
 };
 
 struct AgentRecord {
@@ -149,6 +166,8 @@ class ControlComponent {
   void sync_active(const ActiveChanges& changes);
   [[nodiscard]] bool is_active_leaf(GoalId id) const;
   void notify(StepReport& report, const std::string& on, const std::string& text) const;
+  // Recomputes every assignment's potential; the changed ones go to report.updated.
+  void refresh_potentials(StepReport& report);
 
   std::unique_ptr<Organization> org_;  // stable address: the tree refers to org_->goals
   std::unique_ptr<GoalTree> tree_;

@@ -46,11 +46,26 @@
 // up to a load level that doubles until it is provably not binding. Cost: the two simplex runs
 // on O(groups x agents + goals) arcs plus O(G log G) canonicalization; 1,000 agents x 10,000
 // goals in tens of ms, see services/reorg/README.md for the measured table.
-// With `one_role_per_agent`: an integer program (GLPK branch-and-cut, exact: gap 0) over
-// (agent, role, goal group) counts with the same objective scalarized by integer weights
-// chooses each agent's role; the flow above, restricted to those roles, then places the goals.
-// It fails with kTooLarge when the weighted objective would not be exact in doubles (>= 2^53),
-// beyond 200,000 columns, or after 60 s of search. Exponential in the worst case: keep it small.
+// With `one_role_per_agent` (reorganizer_bnb.cpp): depth-first branch and bound over the
+// agents' roles. A node fixes the roles of some agents; its bound is the flow above with the
+// other agents free to use any role per goal (a relaxation: lexicographically at least as good
+// as every completion on oaf, kept and workload). A relaxation that already gives every agent
+// one role is the node's optimum. Branching: the first-undecided agent of the equivalence class
+// (equal potentials for every role and class, no current, fixed or pinned goals) of an agent
+// the relaxation gives two roles; equal agents take roles in non-decreasing order (symmetry
+// broken). Incumbents: dives that fix each split agent to its main role, from the relaxation
+// and from the current assignment (warm start). The answer is the flow restricted to the
+// best roles found, so it is exact for those roles and follows the tie rules above.
+// The search is limited in work, never in time: at most `work_limit` flow solves (nodes), so
+// every replica computes the same answer. When the limit is hit the best set found is returned
+// with `gap` = the largest bound of an unexplored node minus its oaf (0: its oaf is proven
+// optimal; the lower criteria are then not proven). Exponential in the worst case; measured on
+// random organizations in test/bench/one_role_bench.cpp (services/reorg/README.md).
+// `one_role_method = kGlpk` instead runs the former integer program (GLPK branch-and-cut over
+// (agent, role, goal group) counts, the objective scalarized by integer weights; the flow then
+// places the goals), for comparison: it fails with kTooLarge when the weighted objective would
+// not be exact in doubles (>= 2^53), beyond 200,000 columns, or beyond `work_limit` GLPK
+// branch-and-bound nodes (never a time limit either).
 //
 // Errors: kInvalidInput for a null organization or duplicate agent or goal ids; kInternal if a
 // solver misbehaves. Pure; thread-safe for distinct problems (GLPK's environment is per thread).
@@ -91,6 +106,13 @@ struct PotentialFunction {
   bool depends_on_params = false;
 };
 
+// How one_role_per_agent is solved (see the header comment).
+enum class OneRoleMethod { kBranchAndBound, kGlpk };
+
+// The one-role search's default work limit: flow solves (nodes) for kBranchAndBound, GLPK
+// branch-and-bound nodes for kGlpk.
+inline constexpr std::int64_t kDefaultOneRoleWorkLimit = 20'000;
+
 struct ReorgProblem {
   const Organization* org = nullptr;  // must outlive the call
   std::vector<Agent> agents{};        // the live agents
@@ -98,6 +120,8 @@ struct ReorgProblem {
   std::vector<Assignment> current{};  // the current assignment set (may name dead agents, gone goals)
   ReorgMode mode = ReorgMode::kFull;
   PotentialFunction potential{};      // empty fn: Organization::potential
+  OneRoleMethod one_role_method = OneRoleMethod::kBranchAndBound;
+  std::int64_t work_limit = kDefaultOneRoleWorkLimit;  // one_role_per_agent only; at least 1
 };
 
 struct ReorgResult {
@@ -106,7 +130,11 @@ struct ReorgResult {
   Score oaf = 0;
   int moved = 0;                          // criterion 2
   std::int64_t workload = 0;              // criterion 3: sum of load^2
-  std::string solver{};                   // "flow", "mip" or "exhaustive"
+  std::string solver{};                   // "flow", "bnb", "mip" (GLPK) or "exhaustive"
+  // one_role_per_agent: proven bound on how much more oaf an optimum could have (0: optimal)
+  // and the work done (flow solves for "bnb", GLPK nodes for "mip").
+  Score gap = 0;
+  std::int64_t work = 0;
 };
 
 [[nodiscard]] Result<ReorgResult> reorganize(const ReorgProblem& problem);
