@@ -19,4 +19,8 @@ roles:
   MachineIdentifier: {rate_hz: 5, max_speed: 0.3}
   AreaDivider: {rate_hz: 1, areas: 0, team_wait_s: 3}
 safe_zone: {center: [18.25, 1.75], radius: 1.0}   # config/worlds/ied-lab.yaml's safe zone
+navigation:                              # the known map and how it drives (config/robots/README.md)
+  map: ../worlds/ied-lab.yaml            # area + obstacles on the map (cadre-bridge --map overrides)
+  robot_radius: 0.30
+  margin: 0.15
 state_file: defuser-1.outbox.json

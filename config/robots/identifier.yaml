@@ -17,4 +17,8 @@ roles:
     inert_ppb: 50                        # mean at or below, confidently: inert
     min_confidence: 0.6
     sample_timeout_s: 10
+navigation:                              # the known map and how it drives (config/robots/README.md)
+  map: ../worlds/ied-lab.yaml            # area + obstacles on the map (cadre-bridge --map overrides)
+  robot_radius: 0.30
+  margin: 0.15
 state_file: identifier-1.outbox.json

@@ -17,4 +17,8 @@ roles:
     dedupe_radius: 1.5
     min_confidence: 0.5
     max_range: 8.0
+navigation:                              # the known map and how it drives (config/robots/README.md)
+  map: ../worlds/ied-lab.yaml            # area + obstacles on the map (cadre-bridge --map overrides)
+  robot_radius: 0.30
+  margin: 0.15
 state_file: patroller-1.outbox.json

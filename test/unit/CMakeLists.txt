@@ -12,7 +12,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/dds_tests.cmake OPTIONAL)
 cadre_add_test(NAME control_test SRCS control_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
 cadre_add_test(NAME codec_test SRCS codec_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)
 # Robot bridge units: each component's tests in its own file (present once the component is).
-foreach(part arcos can camera bridge_core sim console)
+foreach(part arcos can camera bridge_core bridge_nav sim console)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake OPTIONAL)
 endforeach()
 # Raft under cadre-reorgd (services/reorg/raft, journal, core/replicated): one fragment each.

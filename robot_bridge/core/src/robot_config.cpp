@@ -7,6 +7,7 @@
 #include <array>
 #include <charconv>
 #include <exception>
+#include <filesystem>
 #include <limits>
 
 #include <fmt/format.h>
@@ -22,8 +23,13 @@ using d::MapView;
 using d::Reader;
 using d::Val;
 
-constexpr std::array<std::string_view, 10> kTopKeys{"robot",  "agent_types", "description", "devices",   "software",
-                                                    "health", "roles",       "safe_zone",   "state_file", "organization"};
+constexpr std::array<std::string_view, 11> kTopKeys{"robot",  "agent_types", "description", "devices",   "software",
+                                                    "health", "roles",       "safe_zone",   "state_file", "organization",
+                                                    "navigation"};
+constexpr std::array<std::string_view, 15> kNavigationKeys{
+    "map",           "robot_radius",   "margin",       "resolution",     "front_extent",
+    "half_width",    "avoid",          "stop_distance", "slow_distance", "avoid_distance",
+    "max_tries",     "stuck_after_s",  "blocked_after_s", "backoff_s",   "sensed_decay_s"};
 constexpr std::array<std::string_view, 3> kDeviceKeys{"base", "can", "camera"};
 constexpr std::array<std::string_view, 3> kBaseKeys{"serial", "baud", "tcp"};
 constexpr std::array<std::string_view, 3> kCanKeys{"interface", "trace_detector", "gripper"};
@@ -288,6 +294,44 @@ void check_role_needs(Reader& r, const MapView& roles, const RobotConfig& cfg) {
   need(kDefuser, cfg.safe_zone.has_value(), "a safe zone", "'safe_zone: {center: [x, y], radius: r}'");
 }
 
+// navigation: the known map (a world file, relative to the robot file) and the tuning.
+void read_navigation(Reader& r, const Val& v, NavigationParams& nav) {
+  auto m = MapView::open(r, v, "'navigation'");
+  if (!m) return;
+  m->check_keys(r, kNavigationKeys);
+  read_number(r, *m, "robot_radius", nav.robot_radius, 0.0, 5.0);
+  read_number(r, *m, "margin", nav.margin, 0.0, 5.0, true);
+  read_number(r, *m, "resolution", nav.resolution, 0.01, 2.0, true);
+  read_number(r, *m, "front_extent", nav.front_extent, 0.0, 5.0);
+  read_number(r, *m, "half_width", nav.half_width, 0.0, 5.0);
+  read_flag(r, *m, "avoid", nav.avoid.enabled);
+  read_number(r, *m, "stop_distance", nav.avoid.stop_distance, 0.0, 10.0, true);
+  read_number(r, *m, "slow_distance", nav.avoid.slow_distance, 0.0, 10.0, true);
+  read_number(r, *m, "avoid_distance", nav.avoid.avoid_distance, 0.0, 10.0, true);
+  read_count(r, *m, "max_tries", nav.recovery.max_tries, 0, 100);
+  read_number(r, *m, "stuck_after_s", nav.recovery.stuck_after_s, 0.0, 3600.0);
+  read_number(r, *m, "blocked_after_s", nav.recovery.blocked_after_s, 0.0, 3600.0);
+  read_number(r, *m, "backoff_s", nav.recovery.backoff_s, 0.0, 60.0, true);
+  read_number(r, *m, "sensed_decay_s", nav.recovery.sensed_decay_s, 0.0, 3600.0);
+  if (nav.avoid.slow_distance < nav.avoid.stop_distance) {
+    r.error(v.mark, "'navigation' has slow_distance below stop_distance", "stop_distance <= slow_distance");
+  }
+  auto f = m->get("map");
+  if (!f) return;
+  auto name = d::read_string(r, *f, "the map file");
+  if (!name) return;
+  std::filesystem::path path{*name};
+  if (path.is_relative()) path = std::filesystem::path{r.file()}.parent_path() / path;
+  auto map = load_nav_map(path.lexically_normal().string());
+  if (!map) {
+    r.error(f->mark, fmt::format("the map {} cannot be used: {}", d::quote(*name), map.error().message),
+            "a world file (config/worlds/*.yaml), relative to the robot file");
+    return;
+  }
+  nav.map_file = map->file;
+  nav.map = std::make_shared<const NavMap>(std::move(*map));
+}
+
 void read_robot(Reader& r, const Val& top, const reorg::Organization* org, RobotConfig& cfg) {
   auto m = MapView::open(r, top, "the robot file");
   if (!m) return;
@@ -359,6 +403,7 @@ void read_robot(Reader& r, const Val& top, const reorg::Organization* org, Robot
       cfg.safe_zone = z;
     }
   }
+  if (auto v = m->get("navigation")) read_navigation(r, *v, cfg.navigation);
   if (auto v = m->get("state_file")) cfg.state_file = d::read_string(r, *v, "the state file").value_or("");
   if (auto v = m->get("roles")) {
     if (auto rm = MapView::open(r, *v, "'roles'")) {

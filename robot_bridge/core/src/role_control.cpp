@@ -147,6 +147,7 @@ TickOutput RoleControl::tick(TimePoint now, const Perception& perception) {
     }
     for (auto& e : a.events) out.events.push_back({goal, std::move(e)});
     for (auto& n : a.notes) out.notes.push_back({goal, std::move(n)});
+    for (auto& line : a.log) out.log.emplace_back(goal, std::move(line));
     if (a.outcome == Outcome::kAchieved) out.achieved.push_back({goal, a.reason});
     if (a.outcome == Outcome::kFailed) out.failed.push_back({goal, a.reason});
     if (a.outcome != Outcome::kRunning) done.push_back(goal);

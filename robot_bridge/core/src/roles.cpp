@@ -77,8 +77,8 @@ Eigen::Vector2d detection_position(const Eigen::Vector3d& pose, const Eigen::Vec
 
 // --- Patroller -------------------------------------------------------------------------------
 
-Patroller::Patroller(PatrollerParams params, std::string object_prefix)
-    : params_(params), object_prefix_(std::move(object_prefix)) {}
+Patroller::Patroller(PatrollerParams params, std::string object_prefix, NavigationParams nav)
+    : params_(params), object_prefix_(std::move(object_prefix)), nav_(std::move(nav), params.follower) {}
 
 Result<void> Patroller::start(const reorg::Params& goal_params, TimePoint /*now*/) {
   auto id = string_param(goal_params, "area_id");
@@ -87,12 +87,13 @@ Result<void> Patroller::start(const reorg::Params& goal_params, TimePoint /*now*
   if (!area) return std::unexpected(area.error());
   area_id_ = *id;
   area_ = std::move(*area);
-  follower_ = PathFollower{coverage_path(area_, params_.sweep_width), params_.follower};
+  coverage_ = coverage_path(area_, params_.sweep_width);
+  planned_ = false;
   passes_ = 0;
   return {};
 }
 
-Actions Patroller::step(TimePoint /*now*/, const Perception& perception) {
+Actions Patroller::step(TimePoint now, const Perception& perception) {
   Actions a;
   for (const auto& d : perception.detections) {
     if (d.confidence < params_.min_confidence || d.range_m > params_.max_range || d.range_m < 0.0) continue;
@@ -106,15 +107,21 @@ Actions Patroller::step(TimePoint /*now*/, const Perception& perception) {
     a.notes.push_back({obj.id, at, "suspicious"});
     reported_.push_back(std::move(obj));
   }
-  a.velocity = follower_.step(perception.pose);
-  if (follower_.done()) {
+  if (!planned_) {
+    nav_.follow(coverage_, perception.pose.head<2>(), now);
+    planned_ = true;
+  }
+  NavStep s = nav_.step(now, perception);
+  a.velocity = s.velocity;
+  a.log = std::move(s.notes);
+  if (s.status != NavStatus::kDriving) {
     ++passes_;
     if (!params_.repeat) {
       a.velocity = VelocityCommand{};
       a.outcome = Outcome::kAchieved;
       return a;
     }
-    follower_.restart();
+    nav_.restart(perception.pose.head<2>(), now);
     a.yield_base = true;
   }
   return a;
@@ -124,7 +131,8 @@ void Patroller::stop(TimePoint /*now*/) {}
 
 // --- MachineIdentifier ----------------------------------------------------------------------
 
-MachineIdentifier::MachineIdentifier(IdentifierParams params) : params_(params) {}
+MachineIdentifier::MachineIdentifier(IdentifierParams params, NavigationParams nav)
+    : params_(params), nav_(std::move(nav), params.follower) {}
 
 Result<void> MachineIdentifier::start(const reorg::Params& goal_params, TimePoint /*now*/) {
   auto object = string_param(goal_params, "object");
@@ -134,7 +142,7 @@ Result<void> MachineIdentifier::start(const reorg::Params& goal_params, TimePoin
   object_ = *object;
   position_ = *at;
   phase_ = Phase::kApproach;
-  follower_.reset();
+  planned_ = false;
   base_time_s_ = 0.0;
   last_step_.reset();
   last_sample_stamp_.reset();
@@ -173,12 +181,28 @@ Actions MachineIdentifier::step(TimePoint now, const Perception& perception) {
   Actions a;
   if (phase_ == Phase::kApproach) {
     const Eigen::Vector2d pos = perception.pose.head<2>();
-    if (!follower_) {
-      follower_ = PathFollower{Path{pos, standoff_point(pos, position_, params_.standoff)}, params_.follower};
+    if (!planned_) {
+      planned_ = true;
+      if (auto ok = nav_.go_to(pos, standoff_point(pos, position_, params_.standoff), now); !ok) {
+        a.velocity = VelocityCommand{};
+        a.outcome = Outcome::kFailed;
+        a.reason = fmt::format("cannot reach object {}: {}", object_, ok.error().message);
+        phase_ = Phase::kDone;
+        return a;
+      }
     }
-    a.velocity = follower_->step(perception.pose);
+    NavStep s = nav_.step(now, perception);
+    a.velocity = s.velocity;
+    a.log = std::move(s.notes);
+    if (s.status == NavStatus::kFailed) {
+      a.velocity = VelocityCommand{};
+      a.outcome = Outcome::kFailed;
+      a.reason = fmt::format("cannot reach object {}: {}", object_, s.reason);
+      phase_ = Phase::kDone;
+      return a;
+    }
     const bool close = (pos - position_).norm() <= params_.standoff + params_.follower.goal_tolerance;
-    if (follower_->done() || close) {
+    if (s.status == NavStatus::kArrived || close) {
       phase_ = Phase::kSampling;
       sampling_since_ = now;
       a.velocity = VelocityCommand{};
@@ -224,7 +248,8 @@ void MachineIdentifier::stop(TimePoint /*now*/) { phase_ = Phase::kDone; }
 
 // --- Defuser --------------------------------------------------------------------------------
 
-Defuser::Defuser(DefuserParams params, SafeZone safe_zone) : params_(params), safe_zone_(safe_zone) {}
+Defuser::Defuser(DefuserParams params, SafeZone safe_zone, NavigationParams nav)
+    : params_(params), safe_zone_(safe_zone), nav_(std::move(nav), params.follower) {}
 
 Result<void> Defuser::start(const reorg::Params& goal_params, TimePoint now) {
   auto object = string_param(goal_params, "object");
@@ -233,7 +258,7 @@ Result<void> Defuser::start(const reorg::Params& goal_params, TimePoint now) {
   if (!at) return std::unexpected(at.error());
   object_ = *object;
   position_ = *at;
-  follower_.reset();
+  planned_ = false;
   base_time_s_ = 0.0;
   last_step_.reset();
   attempts_ = 0;
@@ -268,11 +293,21 @@ Actions Defuser::step(TimePoint now, const Perception& perception) {
   Actions a;
   switch (phase_) {
     case Phase::kApproach: {
-      if (!follower_) {
-        follower_ = PathFollower{Path{pos, standoff_point(pos, position_, params_.grip_distance)}, params_.follower};
+      if (!planned_) {
+        planned_ = true;
+        if (auto ok = nav_.go_to(pos, standoff_point(pos, position_, params_.grip_distance), now); !ok) {
+          return fail(fmt::format("cannot reach object {}: {}", object_, ok.error().message));
+        }
       }
-      a.velocity = follower_->step(perception.pose);
-      if (follower_->done()) {
+      NavStep s = nav_.step(now, perception);
+      a.velocity = s.velocity;
+      a.log = std::move(s.notes);
+      if (s.status == NavStatus::kFailed) {
+        Actions f = fail(fmt::format("cannot reach object {}: {}", object_, s.reason));
+        f.log = std::move(a.log);
+        return f;
+      }
+      if (s.status == NavStatus::kArrived) {
         a.velocity = VelocityCommand{};
         enter(Phase::kOpening, now);
       } else if (base_time_s_ > params_.approach_timeout_s) {
@@ -301,7 +336,9 @@ Actions Defuser::step(TimePoint now, const Perception& perception) {
         return a;
       }
       if (g == GripperPhase::kHolding) {
-        follower_ = PathFollower{Path{pos, safe_zone_.center}, params_.follower};
+        if (auto ok = nav_.go_to(pos, safe_zone_.center, now); !ok) {
+          return fail(fmt::format("cannot reach the safe zone: {}", ok.error().message));
+        }
         enter(Phase::kCarry, now);
         base_time_s_ = 0.0;
         a.notes.push_back({object_, position_, "gripped"});
@@ -316,8 +353,15 @@ Actions Defuser::step(TimePoint now, const Perception& perception) {
       if (g != GripperPhase::kHolding && g != GripperPhase::kClosing) {
         return fail(fmt::format("object {} dropped while carrying", object_));
       }
-      a.velocity = follower_->step(perception.pose);
-      if (follower_->done()) {
+      NavStep s = nav_.step(now, perception);
+      a.velocity = s.velocity;
+      a.log = std::move(s.notes);
+      if (s.status == NavStatus::kFailed) {
+        Actions f = fail(fmt::format("cannot reach the safe zone with object {}: {}", object_, s.reason));
+        f.log = std::move(a.log);
+        return f;
+      }
+      if (s.status == NavStatus::kArrived) {
         a.velocity = VelocityCommand{};
         enter(Phase::kReleasing, now);
       } else if (base_time_s_ > params_.approach_timeout_s) {
@@ -350,7 +394,8 @@ Actions Defuser::step(TimePoint now, const Perception& perception) {
       }
       const double limit = std::max(1.0, 3.0 * params_.backoff_distance / std::max(params_.backoff_speed, 1e-3));
       if (in_phase > limit) return fail("could not back off from the object");
-      a.velocity = VelocityCommand{-params_.backoff_speed, 0.0};
+      // Reversing: the rear sonars and bumpers may stop it (then the phase's time limit fails it).
+      a.velocity = avoid(VelocityCommand{-params_.backoff_speed, 0.0}, perception.ranges, nav_.params()).command;
       return a;
     }
     case Phase::kDone:
@@ -429,10 +474,13 @@ void AreaDivider::stop(TimePoint /*now*/) { done_ = true; }
 std::unique_ptr<RoleBehaviour> make_behaviour(const reorg::RoleId& role, const RobotConfig& config,
                                               const std::string& object_prefix) {
   const std::string& r = role.value();
-  if (r == kPatroller && config.patroller) return std::make_unique<Patroller>(*config.patroller, object_prefix);
-  if (r == kMachineIdentifier && config.identifier) return std::make_unique<MachineIdentifier>(*config.identifier);
+  const NavigationParams& nav = config.navigation;
+  if (r == kPatroller && config.patroller) return std::make_unique<Patroller>(*config.patroller, object_prefix, nav);
+  if (r == kMachineIdentifier && config.identifier) {
+    return std::make_unique<MachineIdentifier>(*config.identifier, nav);
+  }
   if (r == kDefuser && config.defuser && config.safe_zone) {
-    return std::make_unique<Defuser>(*config.defuser, *config.safe_zone);
+    return std::make_unique<Defuser>(*config.defuser, *config.safe_zone, nav);
   }
   if (r == kAreaDivider && config.area_divider) return std::make_unique<AreaDivider>(*config.area_divider);
   return nullptr;

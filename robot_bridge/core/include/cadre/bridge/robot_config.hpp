@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 
 #include "cadre/bridge/geometry.hpp"
+#include "cadre/bridge/nav_map.hpp"
 #include "cadre/bridge/path_follower.hpp"
 #include "cadre/common/error.hpp"
 #include "cadre/reorg/ids.hpp"
@@ -141,6 +142,9 @@ struct RobotConfig {
   std::optional<DefuserParams> defuser;
   std::optional<AreaDividerParams> area_divider;
   std::optional<SafeZone> safe_zone;
+  // How the moving roles drive: the known map (navigation.map, a world file, relative to this
+  // file; loaded by load_robot_config), the footprint, avoidance and recovery (nav_map.hpp).
+  NavigationParams navigation;
   std::string state_file;            // the outbox state; relative: under --state-dir; empty: "<id>.outbox.json" there
   std::string file;                  // where it was loaded from
 

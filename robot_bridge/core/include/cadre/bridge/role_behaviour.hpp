@@ -22,6 +22,7 @@
 
 #include <Eigen/Core>
 
+#include "cadre/bridge/avoidance.hpp"
 #include "cadre/bridge/path_follower.hpp"
 #include "cadre/common/error.hpp"
 #include "cadre/reorg/ids.hpp"
@@ -74,6 +75,8 @@ struct Perception {
   GripperPhase gripper = GripperPhase::kUnknown;
   std::vector<TeamMember> team;
   std::vector<KnownObject> known_objects;
+  // The base's sonar ring, bumpers and stall flags (fresh readings only): local avoidance.
+  RangeSensing ranges;
   // Set by the RCC for each role: whether this role's motion command drives the base now.
   bool owns_base = true;
 };
@@ -106,6 +109,7 @@ struct Actions {
   bool yield_base = false;
   Outcome outcome = Outcome::kRunning;
   std::string reason;                        // for kFailed (and logs)
+  std::vector<std::string> log;              // navigation notes (replans, recoveries) for the bridge's log
 };
 
 class RoleBehaviour {

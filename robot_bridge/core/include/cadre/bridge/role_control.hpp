@@ -90,6 +90,7 @@ struct TickOutput {
   std::vector<GoalOutcome> achieved;
   std::vector<GoalOutcome> failed;
   std::vector<reorg::GoalId> ran;           // the roles stepped in this tick, in order
+  std::vector<std::pair<reorg::GoalId, std::string>> log;   // the roles' Actions::log lines
 };
 
 struct RoleStats {

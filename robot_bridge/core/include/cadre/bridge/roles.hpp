@@ -23,6 +23,13 @@
 //   capable patroller of the team (every capability of patroller_requires > 0), or `areas`
 //   strips when set, and raises patrol{area_id: A, B, ..., area} for each, then achieved.
 //
+// Driving: every moving role drives through a Navigator (navigator.hpp) with the robot's
+//   NavigationParams: plans on the known map (the patrol's coverage path skips what is inside
+//   obstacles), avoids what the sonar and bumpers sense, recovers when blocked or stalled. A
+//   go-to the navigator gives up on (no path on the map, or blocked after max_tries recoveries)
+//   fails the identifier's or defuser's goal with the navigator's reason, so the organization
+//   reorganizes instead of waiting; a patrol skips the stretch it cannot reach. The navigator's
+//   notes go to Actions::log.
 // Object ids are "<object_prefix>-<n>", n from 1: a bridge passes a prefix unique to this run of
 // this robot (its agent id and outbox sequence at start, say) so ids never repeat.
 // Determinism: the same inputs give the same actions. Thread-safety: none (one owner).
@@ -33,6 +40,7 @@
 #include <vector>
 
 #include "cadre/bridge/geometry.hpp"
+#include "cadre/bridge/navigator.hpp"
 #include "cadre/bridge/path_follower.hpp"
 #include "cadre/bridge/robot_config.hpp"
 #include "cadre/bridge/role_behaviour.hpp"
@@ -45,12 +53,14 @@ namespace cadre::bridge {
 
 class Patroller final : public RoleBehaviour {
  public:
-  Patroller(PatrollerParams params, std::string object_prefix);
+  Patroller(PatrollerParams params, std::string object_prefix, NavigationParams nav = {});
   [[nodiscard]] Result<void> start(const reorg::Params& goal_params, TimePoint now) override;
   [[nodiscard]] Actions step(TimePoint now, const Perception& perception) override;
   void stop(TimePoint now) override;
 
-  [[nodiscard]] const Path& path() const { return follower_.path(); }
+  // The coverage route: the coverage path, obstacle parts skipped once the first step planned it.
+  [[nodiscard]] const Path& path() const { return planned_ ? nav_.route() : coverage_; }
+  [[nodiscard]] const Navigator& navigator() const { return nav_; }
   [[nodiscard]] const std::vector<KnownObject>& reported() const { return reported_; }
   [[nodiscard]] int passes() const { return passes_; }
 
@@ -59,7 +69,9 @@ class Patroller final : public RoleBehaviour {
   std::string object_prefix_;
   std::string area_id_;
   Polygon area_;
-  PathFollower follower_;
+  Path coverage_;
+  Navigator nav_;
+  bool planned_ = false;
   std::vector<KnownObject> reported_;
   int next_object_ = 1;
   int passes_ = 0;
@@ -68,7 +80,7 @@ class Patroller final : public RoleBehaviour {
 class MachineIdentifier final : public RoleBehaviour {
  public:
   enum class Phase { kApproach, kSampling, kDone };
-  explicit MachineIdentifier(IdentifierParams params);
+  explicit MachineIdentifier(IdentifierParams params, NavigationParams nav = {});
   [[nodiscard]] Result<void> start(const reorg::Params& goal_params, TimePoint now) override;
   [[nodiscard]] Actions step(TimePoint now, const Perception& perception) override;
   void stop(TimePoint now) override;
@@ -81,7 +93,8 @@ class MachineIdentifier final : public RoleBehaviour {
   std::string object_;
   Eigen::Vector2d position_ = Eigen::Vector2d::Zero();
   Phase phase_ = Phase::kApproach;
-  std::optional<PathFollower> follower_;
+  Navigator nav_;
+  bool planned_ = false;   // nav_ has the current phase's goal
   double base_time_s_ = 0.0;
   std::optional<TimePoint> last_step_;
   TimePoint sampling_since_{};
@@ -95,7 +108,7 @@ class MachineIdentifier final : public RoleBehaviour {
 class Defuser final : public RoleBehaviour {
  public:
   enum class Phase { kApproach, kOpening, kClosing, kCarry, kReleasing, kBackoff, kDone };
-  Defuser(DefuserParams params, SafeZone safe_zone);
+  Defuser(DefuserParams params, SafeZone safe_zone, NavigationParams nav = {});
   [[nodiscard]] Result<void> start(const reorg::Params& goal_params, TimePoint now) override;
   [[nodiscard]] Actions step(TimePoint now, const Perception& perception) override;
   void stop(TimePoint now) override;
@@ -110,7 +123,8 @@ class Defuser final : public RoleBehaviour {
   std::string object_;
   Eigen::Vector2d position_ = Eigen::Vector2d::Zero();
   Phase phase_ = Phase::kApproach;
-  std::optional<PathFollower> follower_;
+  Navigator nav_;
+  bool planned_ = false;   // nav_ has the current phase's goal
   double base_time_s_ = 0.0;
   std::optional<TimePoint> last_step_;
   TimePoint phase_since_{};
