@@ -19,7 +19,7 @@ packages=(
   clang-14 libclang-rt-14-dev clang-format clang-tidy
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev libcli11-dev libfmt-dev libspdlog-dev nlohmann-json3-dev
-  liblemon-dev libglpk-dev libeigen3-dev
+  liblemon-dev libglpk-dev libeigen3-dev python3-scipy
   libsqlite3-dev libsystemd-dev libraft-dev
   cyclonedds-dev cyclonedds-tools libcycloneddsidl0
   libopencv-dev libreadline-dev libncurses-dev
