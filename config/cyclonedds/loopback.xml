@@ -20,5 +20,11 @@
       <!-- How long peers keep a silent participant (default 10 s); SPDP every 0.8 x this. -->
       <LeaseDuration>1s</LeaseDuration>
     </Discovery>
+    <Internal>
+      <!-- A writer created at a takeover: its first samples reach late-matched readers within a
+           heartbeat/NACK round (defaults 100 ms each). README.md: "Failover". -->
+      <HeartbeatInterval>20ms</HeartbeatInterval>
+      <NackDelay>10ms</NackDelay>
+    </Internal>
   </Domain>
 </CycloneDDS>
