@@ -908,6 +908,48 @@ TEST_F(ScenarioTest, AgentsAreCheckedAgainstTheTeam) {
   ASSERT_TRUE(s) << s.error().message;
 }
 
+TEST_F(ScenarioTest, ALostAgentComesBackWithItsId) {
+  auto s = parse_scenario(lines({"scenario: s", "steps:", "  - {agent_lost: patroller-1}",
+                                 "  - {agent_added: {id: patroller-1, types: [Patroller]}}",
+                                 "  - {agent_lost: patroller-1}",
+                                 "  - {agent_added: {id: patroller-1, types: [Patroller], possesses: {Movement: 0.5}}}"}),
+                          "s.yaml", org_, &team_);
+  ASSERT_TRUE(s) << s.error().message;
+  ASSERT_EQ(s->steps.size(), 4u);
+  EXPECT_EQ(s->steps[3].new_agent.id, AgentId{"patroller-1"});
+  EXPECT_EQ(s->steps[3].new_agent.possesses.at(CapabilityId{"Movement"}), 0.5);
+  // Back once per loss: a second agent_added is a duplicate again.
+  EXPECT_THAT(error_of(lines({"scenario: s", "steps:", "  - {agent_lost: patroller-1}",
+                              "  - {agent_added: {id: patroller-1, types: [Patroller]}}",
+                              "  - {agent_added: {id: patroller-1, types: [Patroller]}}"})),
+              StartsWith("s.yaml:5:24: error: duplicate agent id 'patroller-1'"));
+}
+
+TEST(NegativeTriggerConfig, RemovesAllIsReadAndSharingNoParameterWithoutItIsAnError) {
+  const std::string org = lines({
+      "organization: neg", "capabilities: [{id: C}]",
+      "events: [{id: go, params: {n: int}}, {id: clear}]",
+      "goals:", "  root: Root",
+      "  classes:",
+      "    - {id: Root, decomposition: and, children: [Watch, Go]}",
+      "    - {id: Watch}", "    - {id: Go, params: {n: int}}",
+      "  triggers:", "    - {from: Watch, to: Go, on: go}",
+      "    - {from: Watch, to: Go, on: clear, negative: true, removes_all: true}",
+      "roles: [{id: R, requires: [C], achieves: {Watch: 1.0, Go: 1.0}}]",
+      "agent_types: [{id: T, possesses: {C: 1.0}}]",
+  });
+  std::vector<Diagnostic> warnings;
+  auto ok = parse_organization(org, "neg.yaml", &warnings);
+  ASSERT_TRUE(ok) << ok.error().message;
+  EXPECT_TRUE(warnings.empty());
+  EXPECT_TRUE(ok->goals.triggers.back().removes_all);
+  std::string without = org;
+  without.replace(without.find(", removes_all: true"), std::string{", removes_all: true"}.size(), "");
+  auto bad = parse_organization(without, "neg.yaml", nullptr);
+  ASSERT_FALSE(bad);
+  EXPECT_THAT(bad.error().message, ::testing::HasSubstr("shares no parameter with 'Go'"));
+}
+
 TEST_F(ScenarioTest, StepsMustBeMaps) {
   EXPECT_THAT(error_of(one_step("  - agent_lost")),
               StartsWith("s.yaml:3:5: error: step 1 is 'agent_lost', expected a map"));

@@ -110,12 +110,25 @@ TEST(GoalModelValidate, RootCannotBeTriggered) {
   EXPECT_NE(first_error(m).find("cannot be triggered"), std::string::npos);
 }
 
-TEST(GoalModelValidate, NegativeTriggerSharingNoParameterIsAWarning) {
+TEST(GoalModelValidate, NegativeTriggerSharingNoParameterIsAnError) {
   GoalModel m = base().event("clear").trigger("A", "B", "clear", true).build();
-  auto d = validate(m);
-  EXPECT_FALSE(has_errors(d));
-  ASSERT_EQ(d.size(), 1u);
-  EXPECT_EQ(d[0].severity, Diagnostic::Severity::kWarning);
+  EXPECT_NE(first_error(m).find("shares no parameter with 'B'"), std::string::npos);
+  EXPECT_NE(first_error(m).find("removes_all: true"), std::string::npos);
+}
+
+TEST(GoalModelValidate, NegativeTriggerThatSaysRemovesAllIsAccepted) {
+  GoalModel m = base().event("clear").trigger("A", "B", "clear", true).build();
+  m.triggers.back().removes_all = true;
+  EXPECT_TRUE(validate(m).empty());
+}
+
+TEST(GoalModelValidate, RemovesAllOnATriggerThatMatchesOrCreatesIsAnError) {
+  GoalModel shares = base().trigger("A", "B", "e", true).build();  // e carries B's parameter
+  shares.triggers.back().removes_all = true;
+  EXPECT_NE(first_error(shares).find("removes only the matching instances"), std::string::npos);
+  GoalModel positive = base().trigger("A", "B", "e").build();
+  positive.triggers.back().removes_all = true;
+  EXPECT_NE(first_error(positive).find("negative triggers only"), std::string::npos);
 }
 
 TEST(GoalModel, LinkFillsParentsAndTriggeredClassesAreKnown) {

@@ -40,7 +40,7 @@ constexpr std::array<std::string_view, 3> kEventKeys{"id", "params", "descriptio
 constexpr std::array<std::string_view, 4> kGoalsKeys{"root", "classes", "triggers", "precedes"};
 constexpr std::array<std::string_view, 5> kGoalClassKeys{"id", "params", "decomposition", "children",
                                                          "description"};
-constexpr std::array<std::string_view, 4> kTriggerKeys{"from", "to", "on", "negative"};
+constexpr std::array<std::string_view, 5> kTriggerKeys{"from", "to", "on", "negative", "removes_all"};
 constexpr std::array<std::string_view, 2> kPrecedenceKeys{"before", "after"};
 constexpr std::array<std::string_view, 6> kRoleKeys{"id",  "requires", "achieves",
                                                     "rcf", "weights",  "description"};
@@ -273,6 +273,8 @@ class OrganizationReader {
       }
       if (auto x = m->get("negative"))
         t.negative = detail::read_bool(r_, *x, "'negative' of a trigger").value_or(false);
+      if (auto x = m->get("removes_all"))
+        t.removes_all = detail::read_bool(r_, *x, "'removes_all' of a trigger").value_or(false);
       org.goals.triggers.push_back(std::move(t));
     }
   }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <exception>
+#include <set>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -172,11 +173,19 @@ class ScenarioReader {
         break;
       case ScenarioStep::Kind::kAgentLost:
         step.agent = read_agent_ref(kind_value, fmt::format("the agent of {}", what));
+        if (!step.agent.empty()) lost_.insert(step.agent.value());
         break;
-      case ScenarioStep::Kind::kAgentAdded:
-        if (auto a = detail::read_agent(r_, kind_value, org_, names_, agents_))
+      case ScenarioStep::Kind::kAgentAdded: {
+        // An agent lost by an earlier step may come back with its id (a robot after a reboot):
+        // it is then not a new declaration. Any other known id is a duplicate.
+        const std::string id = peek_id(kind_value);
+        const bool returning = lost_.contains(id);
+        NameTable again{"agent"};
+        if (auto a = detail::read_agent(r_, kind_value, org_, names_, returning ? again : agents_))
           step.new_agent = std::move(*a);
+        if (returning) lost_.erase(id);
         break;
+      }
       case ScenarioStep::Kind::kPossesses:
         read_possesses(kind_value, what, step);
         break;
@@ -285,6 +294,13 @@ class ScenarioReader {
     return ref;
   }
 
+  // The `id` of an agent map, or "" (read_agent reports what is wrong with it).
+  static std::string peek_id(const Val& v) {
+    if (!v.node.IsMap()) return {};
+    const YAML::Node id = v.node["id"];
+    return id && id.IsScalar() ? id.Scalar() : std::string{};
+  }
+
   AgentId read_agent_ref(const Val& v, const std::string& what) {
     auto id = detail::read_id(r_, v, what);
     if (!id) return {};
@@ -341,6 +357,7 @@ class ScenarioReader {
   const Organization& org_;
   detail::OrgNames names_;
   NameTable agents_{"agent"};
+  std::set<std::string, std::less<>> lost_;  // lost by an earlier step and not back yet
   bool check_agents_;
 };
 

@@ -111,12 +111,23 @@ void check_triggers(const GoalModel& m, Reporter& r) {
     if (to == nullptr) r.error(t.where, "trigger to unknown goal class '{}'", t.to);
     if (ev == nullptr) r.error(t.where, "trigger on unknown event class '{}'", t.event);
     if (from == nullptr || to == nullptr || ev == nullptr) continue;
+    if (t.removes_all && !t.negative) {
+      r.error(t.where, "'removes_all' on a positive trigger (on '{}' to '{}'): it belongs to negative triggers only",
+              t.event, t.to);
+    }
     if (t.negative) {
       const bool shares = std::any_of(to->params.begin(), to->params.end(),
                                       [&](const ParamSpec& p) { return find_param(ev->params, p.name) != nullptr; });
-      if (!shares) {
-        r.warning(t.where, "negative trigger on '{}' shares no parameter with '{}': it removes every instance",
-                  t.event, t.to);
+      if (!shares && !t.removes_all) {
+        r.error(t.where,
+                "negative trigger on '{}' shares no parameter with '{}', so one event would remove every '{}' "
+                "instance; give the event a parameter of '{}' to match on, or say 'removes_all: true'",
+                t.event, t.to, t.to, t.to);
+      } else if (shares && t.removes_all) {
+        r.error(t.where,
+                "negative trigger on '{}' has 'removes_all: true' but shares parameters with '{}', so it "
+                "removes only the matching instances; drop 'removes_all'",
+                t.event, t.to);
       }
       continue;
     }

@@ -48,13 +48,16 @@ struct EventClass {
 
 // triggers(from -> to on event): while pursuing an instance of `from`, `event` creates an
 // instance of `to` whose parameters come from the event.  With `negative`, instances of `to`
-// whose parameters match the event's are removed instead.
+// whose parameters match the event's are removed instead. A negative trigger whose event shares
+// no parameter with `to` removes every live instance of `to`; validation requires it to say so
+// with `removes_all` (and refuses `removes_all` anywhere else).
 struct Trigger {
   GoalClassId from;
   GoalClassId to;
   EventClassId event;
   bool negative = false;
   SourceLocation where;
+  bool removes_all = false;
 };
 
 // precedes(before, after): no agent works on an `after` instance until the `before` instances
