@@ -78,7 +78,9 @@ int main(int argc, char** argv) {
   app.add_option("--sender-expiry-s", sender_expiry_s,
                  "a sender unseen this long is forgotten (it must then start a new incarnation)")
       ->capture_default_str()->check(CLI::Range(std::int64_t{1}, std::int64_t{31536000}));
-  app.footer("Exit codes: 0 stopped by SIGTERM/SIGINT, 1 DDS, journal or Raft failure while running,\n"
+  app.footer("Environment: CYCLONEDDS_URI (the Cyclone config); CADRE_UNSAFE_ACK_BEFORE_COMMIT=1 acknowledges\n"
+             "inputs before commit, for fault-injection tests only (acknowledged inputs can then be lost).\n"
+             "Exit codes: 0 stopped by SIGTERM/SIGINT, 1 DDS, journal or Raft failure while running,\n"
              "2 bad flags or config, or it could not start (journal unreadable, DDS participant failed).\n"
              "Example (three replicas, one per robot or laptop):\n"
              "  CYCLONEDDS_URI=file://$PWD/config/cyclonedds/loopback.xml cadre-reorgd \\\n"
@@ -126,6 +128,11 @@ int main(int argc, char** argv) {
   config.retention.final_age_ms = final_age_s * 1000;
   config.retention.sender_expiry_ms = sender_expiry_s * 1000;
   config.archived_goals = archived_goals;
+  if (const char* unsafe = std::getenv("CADRE_UNSAFE_ACK_BEFORE_COMMIT"); unsafe != nullptr && std::string{unsafe} == "1") {
+    config.unsafe_ack_before_commit = true;
+    fmt::print(stderr, "cadre-reorgd: WARNING: CADRE_UNSAFE_ACK_BEFORE_COMMIT=1: inputs are acknowledged before "
+                       "they are committed; acknowledged inputs can be lost (fault injection only)\n");
+  }
 
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);

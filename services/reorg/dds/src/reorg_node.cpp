@@ -225,6 +225,7 @@ Result<void> ReorgNode::Impl::start_raft() {
   rc.consensus.seed = raft::server_id(config.replica_id) ^ static_cast<std::uint64_t>(steady_ms());
   rc.max_inputs_per_command = config.max_inputs_per_command;
   rc.max_in_flight = config.max_in_flight;
+  rc.unsafe_ack_before_commit = config.unsafe_ack_before_commit;
   self_id = raft::server_id(config.replica_id);
   transport = std::make_unique<DdsTransport>(self_id, *raft_writer);
   replica = std::make_unique<raft::Replica>(rc, config.org, std::move(*initial), *store, *transport, config.clock,

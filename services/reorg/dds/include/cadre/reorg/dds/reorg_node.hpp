@@ -70,6 +70,9 @@ struct NodeConfig {
   std::uint64_t archived_goals = 100'000;
   std::size_t max_inputs_per_command = 4096;
   std::size_t max_in_flight = 4;  // commands proposed and not yet applied
+  // Fault injection only (cadre-reorgd: CADRE_UNSAFE_ACK_BEFORE_COMMIT=1): acks at intake, before
+  // commit, as the old protocol did, to show that the system tests catch the loss.
+  bool unsafe_ack_before_commit = false;
   std::function<std::int64_t()> clock{};      // ms, monotonic; default steady_clock
   std::function<std::int64_t()> utc_clock{};  // ms since the epoch, for commands; default system_clock
   std::function<void(const std::string&)> log{};  // one line; default stderr
