@@ -124,7 +124,9 @@ struct ReorgNode::Impl {
   bool ready = false;  // the Replica's state is current in led_term: it publishes
   std::map<GoalId, GoalState> published_goals;
   std::map<GoalId, Assignment> published_assignments;
-  std::deque<std::uint64_t> final_goals;  // registered final goal instances, oldest first
+  // Registered final goal instances, oldest first: the ids in final_goal_set are the registered
+  // ones; an id unregistered meanwhile (archived) stays in the deque until it reaches the front.
+  std::deque<std::uint64_t> final_goals;
   std::unordered_set<std::uint64_t> final_goal_set;
   // The last ack written per sender in this term (incarnation, watermark): write_ack.
   std::map<std::string, std::pair<std::uint64_t, std::uint64_t>> acked;
@@ -484,8 +486,15 @@ Result<void> ReorgNode::Impl::write_goal(const GoalInstance& g) {
   auto w = wire::to_wire(wire::GoalMessage{led_term, g});
   if (auto ok = goals_writer->write(*w); !ok) return ok;
   if (is_final(g.state) && final_goal_set.insert(g.id.value).second) final_goals.push_back(g.id.value);
-  while (final_goals.size() > config.kept_final_goals) {
-    if (auto ok = unregister_goal(final_goals.front()); !ok) return ok;
+  while (final_goal_set.size() > config.kept_final_goals) {
+    const std::uint64_t oldest = final_goals.front();
+    final_goals.pop_front();
+    if (!final_goal_set.contains(oldest)) continue;
+    if (auto ok = unregister_goal(oldest); !ok) return ok;
+  }
+  // Ids archived meanwhile leave the deque in one pass once they are half of it (amortized O(1)).
+  if (final_goals.size() > 2 * final_goal_set.size() + 64) {
+    std::erase_if(final_goals, [&](std::uint64_t id) { return !final_goal_set.contains(id); });
   }
   return {};
 }
@@ -495,7 +504,7 @@ Result<void> ReorgNode::Impl::unregister_goal(std::uint64_t id) {
   cd::OwnedSample<cadre_GoalInstance> key{cadre_GoalInstance_desc};
   key->goal_id = id;
   key->goal_class = dds_string_dup("");
-  if (final_goal_set.erase(id) != 0) std::erase(final_goals, id);
+  final_goal_set.erase(id);
   published_goals.erase(GoalId{id});
   return goals_writer->unregister(*key);
 }
