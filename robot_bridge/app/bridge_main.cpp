@@ -20,7 +20,7 @@ extern "C" void on_signal(int) { g_stop.store(true); }
 
 int main(int argc, char** argv) {
   cadre::bridge_app::BridgeOptions o;
-  std::string base, can, camera, pose;
+  std::string base, can, camera, pose, map;
   CLI::App app{"cadre-bridge: one robot's Execution Component: drives its P3-AT base (ARCOS), CAN payload\n"
                "nodes and camera, plays the roles the organization assigns it, raises their events."};
   app.add_option("--robot", o.robot_config, "robot config (config/robots/*.yaml)")->required();
@@ -29,6 +29,9 @@ int main(int argc, char** argv) {
   app.add_option("--base", base, "base: HOST:PORT (TCP: cadre-sim, MobileSim) or a serial device");
   app.add_option("--can", can, "CAN payload bus: an interface (can0), sim:PATH (cadre-sim), or none");
   app.add_option("--camera", camera, "camera: /dev/videoN, a video file, sim:PATH (cadre-sim), or none");
+  app.add_option("--map", map,
+                 "the known map: a world file (config/worlds/*.yaml; its area and on-map obstacles) instead of\n"
+                 "the robot config's navigation.map, or none");
   app.add_option("--start-pose", pose, "x,y,theta (m, m, rad): where odometry starts in the world")
       ->default_str("0,0,0");
   app.add_option("--state-dir", o.state_dir,
@@ -59,6 +62,7 @@ int main(int argc, char** argv) {
   if (!base.empty()) o.base = base;
   if (!can.empty()) o.can = can;
   if (!camera.empty()) o.camera = camera;
+  if (!map.empty()) o.map = map;
   if (!pose.empty() && std::sscanf(pose.c_str(), "%lf,%lf,%lf", &o.start_x, &o.start_y, &o.start_theta) != 3) {
     fmt::print(stderr, "cadre-bridge: --start-pose '{}': expected x,y,theta\n", pose);
     return 2;

@@ -29,3 +29,6 @@ cadre_add_test(NAME reorg_node_component_test
 
 # The senders' DDS sides (AgentLink, ConsoleNode) against a stand-in service: sender_links.cmake.
 include(${CMAKE_CURRENT_SOURCE_DIR}/sender_links.cmake OPTIONAL)
+
+# Navigation end to end against the emulator (bridge_nav.cmake).
+include(${CMAKE_CURRENT_SOURCE_DIR}/bridge_nav.cmake OPTIONAL)

@@ -4,3 +4,8 @@ cadre_add_test(NAME bridge_nav_test
   SRCS ${CMAKE_CURRENT_LIST_DIR}/bridge_nav_test.cpp
   DEPS cadre::bridge_core cadre::reorg_config fmt::fmt
   LABELS unit)
+# BaseLink (robot_bridge/app cadre::bridge_base): the world pose across reconnects, sensing, log lines.
+cadre_add_test(NAME bridge_base_link_test
+  SRCS ${CMAKE_CURRENT_LIST_DIR}/bridge_base_link_test.cpp
+  DEPS cadre::bridge_base
+  LABELS unit)

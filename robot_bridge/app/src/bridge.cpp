@@ -12,6 +12,8 @@
 
 #include "cadre/arcos/base_driver.hpp"
 #include "cadre/arcos/transport.hpp"
+#include "cadre/bridge/nav_map.hpp"
+#include "cadre/bridge_app/base_link.hpp"
 #include "cadre/bridge/health.hpp"
 #include "cadre/bridge/outbox.hpp"
 #include "cadre/bridge/robot_config.hpp"
@@ -65,6 +67,7 @@ struct Bridge::Impl {
   bridge::RobotConfig config;
   std::unique_ptr<bridge_dds::AgentLink> link;
   std::optional<arcos::BaseDriver> base;
+  std::optional<BaseLink> base_link;
   std::unique_ptr<can::FrameStream> can_stream;
   std::optional<can::PayloadBus> bus;
   std::unique_ptr<camera::FrameSource> camera_source;
@@ -113,6 +116,7 @@ Result<void> Bridge::Impl::open_devices(TimePoint now) {
                                                                  : d.base->serial_path);
     const int baud = static_cast<int>(d.base->baud);
     base.emplace(arcos::DriverConfig{}, [spec, baud]() { return arcos::open_transport(spec, baud); });
+    base_link.emplace(start);
     if (auto ok = base->connect(now); !ok) log(fmt::format("base {}: {} (retrying)", spec, ok.error().message));
   }
   if (d.camera) {
@@ -175,10 +179,7 @@ void Bridge::Impl::reopen_payloads(TimePoint now) {
 
 Eigen::Vector3d Bridge::Impl::world_pose() const {
   if (!base) return start;
-  const Eigen::Vector3d& o = base->state().pose;
-  const double c = std::cos(start.z()), s = std::sin(start.z());
-  return {start.x() + c * o.x() - s * o.y(), start.y() + s * o.x() + c * o.y(),
-          std::remainder(start.z() + o.z(), 2.0 * M_PI)};
+  return base_link->world_pose(base->state());
 }
 
 void Bridge::Impl::read_camera(TimePoint now) {
@@ -303,7 +304,10 @@ void Bridge::Impl::renew(std::uint64_t above) {
 }
 
 Result<void> Bridge::Impl::step(TimePoint now) {
-  if (base) base->step(now);
+  if (base) {
+    base->step(now);
+    for (const auto& line : base_link->update(base->state(), base->connection(), base->take_events())) log(line);
+  }
   reopen_payloads(now);
   read_bus(now);
   read_camera(now);
@@ -331,6 +335,7 @@ Result<void> Bridge::Impl::step(TimePoint now) {
   }
   bridge::Perception p;
   p.pose = world_pose();
+  if (base) p.ranges = BaseLink::sensing(base->state(), now, config.navigation.avoid.sonar_max_age_s);
   p.detections = detections;
   if (config.devices.camera) p.camera_mount = config.devices.camera->mount;
   p.trace = trace;
@@ -340,6 +345,7 @@ Result<void> Bridge::Impl::step(TimePoint now) {
     p.known_objects.push_back({id, Eigen::Vector2d{o.position.x, o.position.y}});
   }
   const bridge::TickOutput out = rcc->tick(now, p);
+  for (const auto& [goal, line] : out.log) log(fmt::format("goal {}: {}", goal.value, line));
   if (auto ok = act(out, now); !ok) return ok;
   detections.clear();  // each frame's detections are seen once
 
@@ -386,6 +392,18 @@ Result<std::unique_ptr<Bridge>> Bridge::create(BridgeOptions options) {
   if (!o.agent_id.empty()) impl->config.id = reorg::AgentId{o.agent_id};
   const std::string id = impl->config.id.value();
   impl->start = {o.start_x, o.start_y, o.start_theta};
+  if (o.map) {
+    auto& nav = impl->config.navigation;
+    if (*o.map == "none") {
+      nav.map.reset();
+      nav.map_file.clear();
+    } else {
+      auto map = bridge::load_nav_map(*o.map);
+      if (!map) return fail(map.error().code, "{} (--map)", map.error().message);
+      nav.map_file = map->file;
+      nav.map = std::make_shared<const bridge::NavMap>(std::move(*map));
+    }
+  }
 
   // The outbox first: a state dir that cannot be used stops the bridge before it joins the team.
   // The config's state_file is its robot's: a bridge that runs the config under another --id
@@ -425,6 +443,13 @@ Result<std::unique_ptr<Bridge>> Bridge::create(BridgeOptions options) {
                         id, fmt::join(types, ","), impl->base ? "yes" : "no", impl->bus ? "yes" : "no",
                         impl->camera_source ? "yes" : "no", state_file, impl->outbox->incarnation(),
                         impl->outbox->next_seq()));
+  const auto& nav = impl->config.navigation;
+  if (nav.map) {
+    impl->log(fmt::format("map {} ({}): {} obstacles on the map, {} not; footprint inflated by {:.2f} m", nav.map->name,
+                          nav.map_file, nav.map->obstacles.size(), nav.map->unknown_obstacles, nav.inflation()));
+  } else {
+    impl->log("no map: straight-line driving; sonar avoidance and recovery only");
+  }
   return std::unique_ptr<Bridge>{new Bridge{std::move(impl)}};
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -14,6 +15,49 @@ namespace cadre::sim_world {
 namespace {
 
 constexpr std::uint8_t kObjectWidthPct = 30;   // an IED between the jaws stops them at 30 % open
+
+// The P3-AT's sonar ring (x m, y m, heading deg; AriaCoda params/p3at.p, notes section 1.7): the
+// same table as the bridge's (robot_bridge/core avoidance.hpp), kept here so the simulator does
+// not depend on the bridge.
+struct Transducer {
+  double x, y, heading_deg;
+};
+constexpr Transducer kSonars[16] = {
+    {0.147, 0.136, 90},    {0.193, 0.119, 50},    {0.227, 0.079, 30},    {0.245, 0.027, 10},
+    {0.245, -0.027, -10},  {0.227, -0.079, -30},  {0.193, -0.119, -50},  {0.147, -0.136, -90},
+    {-0.144, -0.136, -90}, {-0.189, -0.119, -130}, {-0.223, -0.079, -150}, {-0.241, -0.027, -170},
+    {-0.241, 0.027, 170},  {-0.223, 0.079, 150},  {-0.189, 0.119, 130},  {-0.144, 0.136, 90},
+};
+constexpr double kSonarMaxRange = 4.335;          // m (SonarMaxRange); beyond: no echo
+constexpr std::uint16_t kNoEcho = 5000;           // mm, what a P3-AT reads with no echo
+constexpr double kSonarHalfBeam = 10.0;           // deg: three rays per transducer, axis and +-this
+
+// Distance along the ray (at, dir) to the polygon's edges; infinity when it misses.
+double ray_to_polygon(const Eigen::Vector2d& at, const Eigen::Vector2d& dir, const Polygon& poly) {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const Eigen::Vector2d p = poly[i], e = poly[(i + 1) % poly.size()] - poly[i];
+    const double den = dir.x() * e.y() - dir.y() * e.x();
+    if (std::abs(den) < 1e-12) continue;
+    const Eigen::Vector2d w = p - at;
+    const double t = (w.x() * e.y() - w.y() * e.x()) / den;
+    const double u = (w.x() * dir.y() - w.y() * dir.x()) / den;
+    if (t >= 0.0 && u >= 0.0 && u <= 1.0) best = std::min(best, t);
+  }
+  return best;
+}
+
+// Distance along the ray to a disc; infinity when it misses (0 when it starts inside).
+double ray_to_disc(const Eigen::Vector2d& at, const Eigen::Vector2d& dir, const Eigen::Vector2d& c, double r) {
+  const Eigen::Vector2d f = at - c;
+  const double b = f.dot(dir);
+  const double cc = f.squaredNorm() - r * r;
+  if (cc <= 0.0) return 0.0;
+  const double disc = b * b - cc;
+  if (disc < 0.0) return std::numeric_limits<double>::infinity();
+  const double t = -b - std::sqrt(disc);
+  return t >= 0.0 ? t : std::numeric_limits<double>::infinity();
+}
 
 std::vector<std::string_view> words(std::string_view line) {
   std::vector<std::string_view> out;
@@ -82,10 +126,37 @@ struct World::Impl {
     const auto p = pose(r);
     return p.head<2>() + spec.gripper_offset_m * Eigen::Vector2d(std::cos(p.z()), std::sin(p.z()));
   }
-  bool collides(const Eigen::Vector2d& p) const {
-    return std::any_of(spec.obstacles.begin(), spec.obstacles.end(), [&](const ObstacleSpec& o) {
+  // Whether robot `self`'s disc at `p` would touch an obstacle (on the map or not) or another robot.
+  bool collides(std::size_t self, const Eigen::Vector2d& p) const {
+    const bool wall = std::any_of(spec.obstacles.begin(), spec.obstacles.end(), [&](const ObstacleSpec& o) {
       return inside(o.polygon, p) || distance_to_boundary(o.polygon, p) < spec.robot_radius_m;
     });
+    if (wall) return true;
+    for (std::size_t k = 0; k < robots.size(); ++k) {
+      if (k != self && robots[k].base && (position(k) - p).norm() < 2.0 * spec.robot_radius_m) return true;
+    }
+    return false;
+  }
+  // The sonar ring against every obstacle and every other robot's disc, from the true pose.
+  void sense_sonar(std::size_t i) {
+    auto& r = robots[i];
+    const Eigen::Vector3d p = pose(i);
+    const double c = std::cos(p.z()), s = std::sin(p.z());
+    for (int n = 0; n < 16; ++n) {
+      const Transducer& t = kSonars[n];
+      const Eigen::Vector2d at = p.head<2>() + Eigen::Vector2d{c * t.x - s * t.y, s * t.x + c * t.y};
+      double best = std::numeric_limits<double>::infinity();
+      for (double off : {-kSonarHalfBeam, 0.0, kSonarHalfBeam}) {
+        const double a = p.z() + (t.heading_deg + off) * std::numbers::pi / 180.0;
+        const Eigen::Vector2d dir{std::cos(a), std::sin(a)};
+        for (const auto& o : spec.obstacles) best = std::min(best, ray_to_polygon(at, dir, o.polygon));
+        for (std::size_t k = 0; k < robots.size(); ++k) {
+          if (k != i && robots[k].base) best = std::min(best, ray_to_disc(at, dir, position(k), spec.robot_radius_m));
+        }
+      }
+      const auto mm = best <= kSonarMaxRange ? static_cast<std::uint16_t>(std::lround(best * 1000.0)) : kNoEcho;
+      r.base->set_sonar_range(n, mm);
+    }
   }
   can_emulator::TraceScene trace_scene(std::size_t r) const {
     const auto p = position(r);
@@ -115,12 +186,13 @@ struct World::Impl {
     const Eigen::Vector3d after = r.base->pose();
     const Eigen::Vector2d a(after.x() / 1000.0, after.y() / 1000.0);
     const Eigen::Vector2d b(before.x() / 1000.0, before.y() / 1000.0);
-    if (a != b && collides(a) && !collides(b)) {
+    if (a != b && collides(i, a) && !collides(i, b)) {
       r.base->set_pose({before.x(), before.y(), after.z()});
       r.blocked = true;
     } else if (a != b) {
       r.blocked = false;
     }
+    sense_sonar(i);
   }
   void step_gripper(std::size_t i, TimePoint t) {
     auto& r = robots[i];

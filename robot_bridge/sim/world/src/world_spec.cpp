@@ -177,13 +177,21 @@ Result<WorldSpec> parse_root(const Reader& r, const YAML::Node& root) {
   if (const auto obstacles = root["obstacles"]) {
     if (!obstacles.IsSequence()) return r.error(obstacles.Mark(), "obstacles is not a list", "a list of {id, polygon}");
     for (const auto& o : obstacles) {
-      CADRE_TRY_VOID(r.map(o, "an obstacle", {"id", "polygon"}));
+      CADRE_TRY_VOID(r.map(o, "an obstacle", {"id", "polygon", "on_map"}));
       if (!o["id"]) return r.error(o.Mark(), "an obstacle has no id", "id: NAME");
       CADRE_TRY(id, r.id(o["id"], "the obstacle id"));
       CADRE_TRY_VOID(unique(id, o["id"]));
       if (!o["polygon"]) return r.error(o.Mark(), fmt::format("obstacle '{}' has no polygon", id), "polygon: [[x, y], ...]");
       CADRE_TRY(poly, r.polygon(o["polygon"], fmt::format("obstacle '{}'", id)));
-      w.obstacles.push_back({id, poly});
+      bool on_map = true;
+      if (const auto f = o["on_map"]) {
+        if (!f.IsScalar() || (f.Scalar() != "true" && f.Scalar() != "false")) {
+          return r.error(f.Mark(), fmt::format("obstacle '{}' has on_map '{}'", id, f.IsScalar() ? f.Scalar() : ""),
+                         "on_map: true or on_map: false");
+        }
+        on_map = f.Scalar() == "true";
+      }
+      w.obstacles.push_back({id, poly, on_map});
     }
   }
   if (const auto objects = root["objects"]) {

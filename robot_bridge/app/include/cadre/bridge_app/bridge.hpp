@@ -9,7 +9,8 @@
 //   (*bridge)->run(stop);                             // until `stop`; SIGTERM sets it
 //
 // One loop, every tick_ms (default 20 ms): step the base driver (pose from odometry, offset by the
-// start pose), the payload bus (trace readings, gripper state, node health), read a camera frame
+// start pose and re-anchored after a reconnect, base_link.hpp; the link's events, handshake,
+// subtype and CONFIG logged; sonar, bumpers and stall flags to the roles' navigation), the payload bus (trace readings, gripper state, node health), read a camera frame
 // when one is ready (detector -> detections; health score); poll the link (assignments of the
 // newest epoch, acks, the team, known objects); hand changed assignments to the RCC; tick the RCC
 // with the perception; send its velocity (or stop: no role drives), gripper and trace commands;
@@ -50,6 +51,7 @@ struct BridgeOptions {
   std::optional<std::string> can;
   std::optional<std::string> camera;
   double start_x = 0.0, start_y = 0.0, start_theta = 0.0;  // where odometry's origin is in the world
+  std::optional<std::string> map;     // the known map (a world file) instead of the robot config's; "none": no map
   std::string state_dir = "/var/lib/cadre";  // bridge::kDefaultStateDir: survives a reboot
   std::string state_file;             // outbox state; default: see above (relative: under state_dir)
   std::uint32_t domain_id = 0;

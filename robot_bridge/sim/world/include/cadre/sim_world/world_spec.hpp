@@ -39,6 +39,7 @@ struct ObjectSpec {
 struct ObstacleSpec {
   std::string id;
   Polygon polygon;
+  bool on_map = true;   // false: in the world (robots hit it, the sonar sees it) but not on the robots' map
 };
 
 struct Devices {
