@@ -217,6 +217,7 @@ int bench_size(const Options& o, int agents, int goals, int count) {
     file << to_json(in, i).dump() << '\n';
   }
   file.close();
+  std::remove(out_path.c_str());
   const std::string cmd = fmt::format("'{}' '{}' '{}' '{}'", o.python, o.highs, in_path, out_path);
   const int rc = std::system(cmd.c_str());
   std::map<int, nlohmann::json> highs;
@@ -228,7 +229,8 @@ int bench_size(const Options& o, int agents, int goals, int count) {
     while (std::getline(res, line)) {
       if (line.empty()) continue;
       auto j = nlohmann::json::parse(line);
-      highs[j.at("id").get<int>()] = j;
+      const int id = j.at("id").get<int>();
+      if (id >= 0 && id < count) highs[id] = j;
     }
   }
 

@@ -203,6 +203,42 @@ bool check_instance(Instance& in, std::uint64_t seed) {
   return true;
 }
 
+// One role per agent with the search cut short: the answer still obeys every policy, its oaf is
+// at most the optimum and its reported gap covers the difference; replicas get the same answer.
+TEST(ReorganizerProperty, OneRoleSearchStoppedByItsWorkLimitReportsAProvenGap) {
+  int checked = 0;
+  int short_of_optimum = 0;
+  for (std::uint64_t seed = 1; checked < 600 && seed < 20'000; ++seed) {
+    Generator gen(seed);
+    Instance in;
+    gen.build(in, 8);
+    if (!in.org.policies.assignment.one_role_per_agent) continue;
+    in.problem.org = &in.org;
+    const auto reference = reorganize_exhaustive(in.problem);
+    if (!reference) continue;
+    ++checked;
+    SCOPED_TRACE(fmt::format("seed {}: {}", seed, in.description));
+    for (const std::int64_t limit : {1, 2, 4}) {
+      ReorgProblem cut = in.problem;
+      cut.work_limit = limit;
+      const auto r = reorganize(cut);
+      ASSERT_TRUE(r.has_value()) << r.error().message;
+      EXPECT_THAT(check_policies(cut, *r), IsEmpty());
+      EXPECT_LE(r->oaf, reference->oaf);
+      EXPECT_GE(r->oaf + r->gap, reference->oaf);
+      EXPECT_LE(r->work, limit + 2 * static_cast<std::int64_t>(cut.agents.size()) + 1);
+      if (r->oaf < reference->oaf) ++short_of_optimum;
+      const auto again = reorganize(cut);
+      ASSERT_TRUE(again.has_value());
+      EXPECT_EQ(again->assignments, r->assignments);
+      EXPECT_EQ(again->gap, r->gap);
+    }
+    if (::testing::Test::HasFailure()) break;
+  }
+  EXPECT_EQ(checked, 600);
+  EXPECT_GT(short_of_optimum, 0) << "no limit ever cut the search short: the test checks nothing";
+}
+
 TEST(ReorganizerProperty, MatchesExhaustiveSearchOnRandomInstances) {
   int checked = 0;
   for (std::uint64_t seed = 1; checked < kInstances; ++seed) {

@@ -47,6 +47,7 @@ struct Eval {
   std::vector<int> main_role;   // per agent: the role carrying most of its potential, or kNone
   std::vector<int> split_agents;
   std::vector<Score> role_sum;  // [agent][role]: potential + 1 per goal
+  bool pruned = false;          // stage 1 already fell below the incumbent's oaf: nothing else is set
 };
 
 struct Node {
@@ -106,9 +107,9 @@ class BranchAndBound {
         stack.push_back(std::move(node));
         break;
       }
-      auto e = eval(node.filter);
+      auto e = eval(node.filter, have_incumbent_ ? &incumbent_.oaf : nullptr);
       if (!e) return std::unexpected(e.error());
-      if (have_incumbent_ && !(incumbent_ < e->value)) continue;
+      if (e->pruned || (have_incumbent_ && !(incumbent_ < e->value))) continue;
       if (e->split == kNone) {
         take(e->value, std::move(e->picks));
         continue;
@@ -154,7 +155,44 @@ class BranchAndBound {
       for (int r = 0; r < p_.role_count(); ++r) {
         if (usable[static_cast<std::size_t>(r)] != 0) roles_[static_cast<std::size_t>(a)].push_back(r);
       }
+      if (p_.class_only()) drop_dominated(a, class_seen);
     }
+  }
+
+  // A role that is no better than another for every class the agent may get goals of (and is
+  // not its current role for some goal, which stability would count) never needs to be tried:
+  // switching to the other keeps every goal at no less potential and the same loads. Of equal
+  // roles the smallest index stays.
+  void drop_dominated(int a, const std::vector<char>& classes) {
+    auto& roles = roles_[static_cast<std::size_t>(a)];
+    if (roles.size() < 2) return;
+    std::vector<int> sample(static_cast<std::size_t>(p_.class_count()), kNone);
+    std::vector<char> current(static_cast<std::size_t>(p_.role_count()), 0);
+    for (int g = 0; g < p_.goal_count(); ++g) {
+      auto& s = sample[static_cast<std::size_t>(p_.goal_class(g))];
+      if (s == kNone) s = g;
+      if (p_.cur_agent(g) == a) current[static_cast<std::size_t>(p_.cur_role(g))] = 1;
+    }
+    auto pot = [&](int r, int c) { return p_.potential(a, r, sample[static_cast<std::size_t>(c)]); };
+    // x dominates y: no worse on every class; strictly better somewhere, or equal with a lower index.
+    auto dominates = [&](int x, int y) {
+      bool better = false;
+      for (int c = 0; c < p_.class_count(); ++c) {
+        if (classes[static_cast<std::size_t>(c)] == 0) continue;
+        const Score px = pot(x, c);
+        const Score py = pot(y, c);
+        if (px < py) return false;
+        better = better || px > py;
+      }
+      return better || x < y;
+    };
+    std::vector<int> kept;
+    for (const int y : roles) {
+      const bool dominated = current[static_cast<std::size_t>(y)] == 0 &&
+                             std::any_of(roles.begin(), roles.end(), [&](int x) { return x != y && dominates(x, y); });
+      if (!dominated) kept.push_back(y);
+    }
+    roles = std::move(kept);
   }
 
   // sym_next_[a] / sym_prev_[a]: the next and previous member of a's equivalence class (kNone).
@@ -194,12 +232,17 @@ class BranchAndBound {
     }
   }
 
-  Result<Eval> eval(const std::vector<int>& filter) {
+  // `below`: the incumbent's oaf; a node whose stage-1 oaf is lower comes back `pruned`.
+  Result<Eval> eval(const std::vector<int>& filter, const Score* below = nullptr) {
     ++work_;
-    auto picks = solve_flow(p_, &filter);
+    auto picks = solve_flow(p_, &filter, below);
     if (!picks) return std::unexpected(picks.error());
     const int agents = p_.agent_count();
     Eval e;
+    if (static_cast<int>(picks->size()) != p_.goal_count()) {
+      e.pruned = true;
+      return e;
+    }
     e.picks = std::move(*picks);
     // Per agent: goals, potential per role, roles used.
     std::vector<std::int64_t> load(static_cast<std::size_t>(agents), 0);
@@ -225,7 +268,7 @@ class BranchAndBound {
       for (const std::int64_t l : load) e.value.neg_work -= l * l;
     }
     e.main_role.assign(static_cast<std::size_t>(agents), kNone);
-    std::int64_t most = -1;
+    Score most = -1;
     for (int a = 0; a < agents; ++a) {
       const auto i = static_cast<std::size_t>(a);
       Score top = 0;
@@ -238,12 +281,33 @@ class BranchAndBound {
       }
       if (split[i] == 0) continue;
       e.split_agents.push_back(a);
-      if (load[i] > most) {
-        most = load[i];
+      // Branch where splitting gains most: the agent's relaxed potential minus the best it could
+      // get for the same goals in one role.
+      const Score loss = split_loss(e, a);
+      if (loss > most) {
+        most = loss;
         e.split = a;
       }
     }
     return e;
+  }
+
+  [[nodiscard]] Score split_loss(const Eval& e, int a) const {
+    Score relaxed = 0;
+    std::vector<int> goals;
+    for (int g = 0; g < p_.goal_count(); ++g) {
+      const Pick& pk = e.picks[static_cast<std::size_t>(g)];
+      if (pk.agent != a) continue;
+      relaxed += pk.potential;
+      goals.push_back(g);
+    }
+    Score one = 0;
+    for (const int r : roles_[static_cast<std::size_t>(a)]) {
+      Score sum = 0;
+      for (const int g : goals) sum += p_.potential(a, r, g);
+      one = std::max(one, sum);
+    }
+    return relaxed - one;
   }
 
   void take(const Value& v, std::vector<Pick> picks) {

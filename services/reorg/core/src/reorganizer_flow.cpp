@@ -139,7 +139,8 @@ Result<Solution> solve_network(const Network& net) {
 
 class FlowSolver {
  public:
-  FlowSolver(const Prepared& p, const std::vector<int>* role_filter) : p_(p), filter_(role_filter) {}
+  FlowSolver(const Prepared& p, const std::vector<int>* role_filter, const Score* below)
+      : p_(p), filter_(role_filter), below_(below) {}
 
   Result<std::vector<Pick>> run() {
     std::vector<Pick> picks = p_.fixed_picks();
@@ -152,6 +153,15 @@ class FlowSolver {
     auto stage1 = solve_network(*net_);
     if (!stage1) return std::unexpected(stage1.error());
     flow_ = stage1->flow;
+    if (below_ != nullptr) {
+      Score oaf = 0;
+      for (const Pick& pk : picks) oaf += pk.potential;  // the fixed goals
+      for (std::size_t i = 0; i < arcs_.size(); ++i) {
+        const ArcInfo& e = arcs_[i];
+        if (e.kind == ArcKind::kKeep || e.kind == ArcKind::kFree) oaf += flow_[i] * e.p;
+      }
+      if (oaf < *below_) return std::vector<Pick>{};
+    }
     if (p_.least_workload()) {
       if (auto balanced = balance(stage1->potential); !balanced) return std::unexpected(balanced.error());
     }
@@ -504,6 +514,7 @@ class FlowSolver {
 
   const Prepared& p_;
   const std::vector<int>* filter_;
+  const Score* below_;
   std::vector<int> room_;
   std::vector<Best> best_cache_;
   std::vector<char> best_known_;
@@ -523,8 +534,8 @@ class FlowSolver {
 
 }  // namespace
 
-Result<std::vector<Pick>> solve_flow(const Prepared& p, const std::vector<int>* role_filter) {
-  FlowSolver solver(p, role_filter);
+Result<std::vector<Pick>> solve_flow(const Prepared& p, const std::vector<int>* role_filter, const Score* below) {
+  FlowSolver solver(p, role_filter, below);
   return solver.run();
 }
 

@@ -138,8 +138,11 @@ class Prepared {
 //
 // solve_flow: without one_role_per_agent. `role_filter` (one entry per agent: kAnyRole, kNoRole
 // or a role index) restricts the roles an agent may use; the MIP uses it to finish its answer.
+// `below` (branch and bound): when stage 1's oaf is below *below, stop there and return no
+// picks (an empty vector), since the answer cannot beat the caller's incumbent.
 [[nodiscard]] Result<std::vector<Pick>> solve_flow(const Prepared& p,
-                                                   const std::vector<int>* role_filter = nullptr);
+                                                   const std::vector<int>* role_filter = nullptr,
+                                                   const Score* below = nullptr);
 // The one-role solvers (reorganizer_bnb.cpp, reorganizer_mip.cpp): the picks, the proven oaf
 // gap (0: optimal) and the work done. `work_limit`: flow solves (bnb) or GLPK nodes (mip).
 struct OneRoleAnswer {

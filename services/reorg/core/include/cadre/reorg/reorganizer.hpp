@@ -56,8 +56,8 @@
 // broken). Incumbents: dives that fix each split agent to its main role, from the relaxation
 // and from the current assignment (warm start). The answer is the flow restricted to the
 // best roles found, so it is exact for those roles and follows the tie rules above.
-// The search is limited in work, never in time: at most `work_limit` flow solves (nodes), so
-// every replica computes the same answer. When the limit is hit the best set found is returned
+// The search is limited in work, never in time: `work_limit` flow solves (nodes), plus at most
+// two per agent for the dives that give the first answer, so every replica computes the same one. When the limit is hit the best set found is returned
 // with `gap` = the largest bound of an unexplored node minus its oaf (0: its oaf is proven
 // optimal; the lower criteria are then not proven). Exponential in the worst case; measured on
 // random organizations in test/bench/one_role_bench.cpp (services/reorg/README.md).
