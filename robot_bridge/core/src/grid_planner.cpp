@@ -5,6 +5,7 @@
 #include <functional>
 #include <limits>
 #include <queue>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -216,23 +217,30 @@ Result<Path> GridPlanner::plan(const Eigen::Vector2d& from, const Eigen::Vector2
   }
 
   // A*, 8-connected, octile.
+  // Scratch per thread, reused (a fresh 1 MB per query made page faults a third of the time).
   const std::size_t n = cells.size();
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  std::vector<double> g(n, kInf);
-  std::vector<std::size_t> parent(n, n);
-  std::vector<std::uint8_t> closed(n, 0);
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  thread_local std::vector<float> g;
+  thread_local std::vector<std::uint32_t> parent;
+  thread_local std::vector<std::uint8_t> closed;
+  const auto none = static_cast<std::uint32_t>(n);
+  g.assign(n, kInf);
+  parent.assign(n, none);
+  closed.assign(n, 0);
   const auto gi = static_cast<long>(goal % nx_), gj = static_cast<long>(goal / nx_);
   auto h = [&](long i, long j) {
     const double dx = static_cast<double>(std::abs(i - gi)), dy = static_cast<double>(std::abs(j - gj));
     return (std::max(dx, dy) + (std::sqrt(2.0) - 1.0) * std::min(dx, dy)) * res_;
   };
-  using Item = std::pair<double, std::size_t>;
+  // Equal f: the deeper node first (larger g), then the lower index. In open space most nodes tie
+  // on f; preferring depth runs straight at the goal instead of widening the front.
+  using Item = std::tuple<double, double, std::size_t>;   // f, -g, cell
   std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
-  g[start] = 0.0;
-  open.emplace(h(static_cast<long>(start % nx_), static_cast<long>(start / nx_)), start);
+  g[start] = 0.0F;
+  open.emplace(h(static_cast<long>(start % nx_), static_cast<long>(start / nx_)), 0.0, start);
   bool found = false;
   while (!open.empty()) {
-    const std::size_t k = open.top().second;
+    const std::size_t k = std::get<2>(open.top());
     open.pop();
     if (closed[k] != 0) continue;
     closed[k] = 1;
@@ -249,11 +257,11 @@ Result<Path> GridPlanner::plan(const Eigen::Vector2d& from, const Eigen::Vector2
         const std::size_t m = index(ni, nj);
         if (cells[m] != kFree || closed[m] != 0) continue;
         if (di != 0 && dj != 0 && (cells[index(i + di, j)] != kFree || cells[index(i, j + dj)] != kFree)) continue;
-        const double cost = g[k] + ((di != 0 && dj != 0) ? std::sqrt(2.0) : 1.0) * res_;
-        if (cost < g[m] - 1e-12) {
-          g[m] = cost;
-          parent[m] = k;
-          open.emplace(cost + h(ni, nj), m);
+        const double cost = static_cast<double>(g[k]) + ((di != 0 && dj != 0) ? std::sqrt(2.0) : 1.0) * res_;
+        if (cost < static_cast<double>(g[m]) - 1e-9) {
+          g[m] = static_cast<float>(cost);
+          parent[m] = static_cast<std::uint32_t>(k);
+          open.emplace(cost + h(ni, nj), -cost, m);
         }
       }
     }
@@ -263,7 +271,7 @@ Result<Path> GridPlanner::plan(const Eigen::Vector2d& from, const Eigen::Vector2
                 show(from), show(to), std::count(cells.begin(), cells.end(), kBlocked), n);
   }
   Path cellpath;
-  for (std::size_t k = goal; k != n; k = parent[k]) cellpath.push_back(centre(k));
+  for (std::size_t k = goal; k != n; k = parent[k]) cellpath.push_back(centre(k));   // parent[start] == n
   std::reverse(cellpath.begin(), cellpath.end());
   if (!escaped) cellpath.front() = from;
   if (!goal_moved) cellpath.back() = to;

@@ -14,7 +14,7 @@ constexpr double kResetTriesAfter = 2.0;   // m of progress that makes the tries
 constexpr double kAfterRecovery = 1.0;     // m: a replan after a recovery aims at least this far along
 constexpr double kPatrolSkip = 3.0;        // m skipped along a patrol's route when a stretch is given up
 constexpr double kCandidateStep = 0.25;    // m between the route points tried as replan targets
-constexpr int kMaxPlanTries = 40;
+constexpr int kMaxPlanTries = 8;
 constexpr std::size_t kMaxSensed = 800;
 
 std::vector<double> cumulative(const Path& p) {
