@@ -4,6 +4,9 @@
 // Each member gets a Cyclone DDS config naming its own interface only (no multicast; the
 // members' addresses as unicast peers). cut(i) takes member i's link down at the hub (its own
 // end and address stay up, so processes inside it still reach each other), heal(i) brings it back.
+// slow(i, kbit, queue_ms) makes member i's link slow both ways (a token bucket: `kbit` kbit/s,
+// a queue of at most `queue_ms`, more is dropped; this kernel has no netem, but has tbf),
+// unslow(i) takes that off.
 //
 //   NetLab net{3};
 //   if (auto why = net.create(dir); !why.empty()) GTEST_SKIP() << why;
@@ -91,6 +94,15 @@ class NetLab {
   }
   bool cut(int i) { return run(fmt::format("{} -n {} link set {} down", kIp, hub_, outer(i))) == 0; }
   bool heal(int i) { return run(fmt::format("{} -n {} link set {} up", kIp, hub_, outer(i))) == 0; }
+  bool slow(int i, int kbit, int queue_ms) {
+    const std::string tbf = fmt::format("root tbf rate {}kbit burst 4kb latency {}ms", kbit, queue_ms);
+    return run(fmt::format("{} netns exec {} tc qdisc replace dev {} {}", kIp, ns(i), inner(i), tbf)) == 0 &&
+           run(fmt::format("{} netns exec {} tc qdisc replace dev {} {}", kIp, hub_, outer(i), tbf)) == 0;
+  }
+  bool unslow(int i) {
+    return run(fmt::format("{} netns exec {} tc qdisc del dev {} root", kIp, ns(i), inner(i))) == 0 &&
+           run(fmt::format("{} netns exec {} tc qdisc del dev {} root", kIp, hub_, outer(i))) == 0;
+  }
 
   [[nodiscard]] std::string ns(int i) const { return fmt::format("cadre-{}-m{}", tag_, i); }
   [[nodiscard]] std::string address(int i) const { return fmt::format("10.231.{}.{}", subnet_, 1 + i); }

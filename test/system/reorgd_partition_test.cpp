@@ -12,6 +12,10 @@
 //    down (it hears nobody and times out again and again) keeps its old term meanwhile
 //    (pre-vote) and never leads; once the link is back it does not lead before it has caught up,
 //    it catches up, and terms never go backwards.
+//  - OldJournalAndSlowLink...: the same follower on its old journal behind a slow link (16 kbit/s
+//    each way, at most 300 ms of queue, the rest dropped) while events keep coming: it never
+//    leads before it has caught up, terms never go backwards, nothing acked is lost, and once
+//    the link is fast again every replica agrees.
 // Needs root and `ip` (iproute2); skips itself with the reason where namespaces cannot be made.
 #include "netns.hpp"
 #include "three_replicas.hpp"
@@ -209,6 +213,80 @@ TEST_F(PartitionTest, OldJournalAndDownLinkFollowerDoesNotTakeOverWhenItsLinkCom
     EXPECT_EQ(acks_never_go_back(*w), "") << w->name();
   }
   stop_replicas_and_check_journals("bridge/laptop", 23, 22);
+}
+
+TEST_F(PartitionTest, OldJournalAndSlowLinkFollowerDoesNotTakeOverAndTermsGoForward) {
+  if (std::string why = make_network(); !why.empty()) GTEST_SKIP() << why;
+  if (!net_->slow(0, 1000, 100) || !net_->unslow(0)) GTEST_SKIP() << "tc (iproute2) or the tbf qdisc is missing";
+  std::vector<Child*> watches;
+  for (int m = 0; m < 3; ++m) watches.push_back(&start_watch(m));
+  for (const auto& id : kReplicaIds) start_replica(id);
+  for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
+  const auto first = wait_leader(*watches[0], kReplicaIds, 60s);
+  ASSERT_TRUE(first);
+  const int lead = member_of(first->replica);
+  const int fm = (lead + 1) % 3;
+  const int other = (lead + 2) % 3;
+  const std::string f = kReplicaIds[static_cast<std::size_t>(fm)];
+  Child& laptop = start_laptop(other);
+  Child& watch = *watches[static_cast<std::size_t>(other)];
+  const std::uint64_t divide = monitor(laptop);
+  ASSERT_NE(divide, 0u);
+  int sent = 0;
+  auto patrols = [&](int k) {
+    for (int i = 0; i < k; ++i) patrol(laptop, divide, ++sent);
+    return wait_for([&] { return laptop.highest_acked() == 1u + static_cast<std::uint64_t>(sent); }, 30s);
+  };
+  ASSERT_TRUE(patrols(5));
+  const auto old = old_journal_then_higher_term(f, *first, watch, patrols);
+  ASSERT_TRUE(old);
+
+  // f on its old journal behind a slow link, for 8 s of events (one every 200 ms).
+  stop_replica(f, SIGKILL);
+  copy_journal(old->path, journal_of(f));
+  ASSERT_TRUE(net_->slow(fm, 16, 300));
+  Child& watch_f = *watches[static_cast<std::size_t>(fm)];
+  const std::size_t mark_f = watch_f.lines().size();
+  const std::uint64_t index_at_restart = latest(watch).at(leader_of(watch)->replica).applied;
+  start_replica(f);
+  const auto slow_since = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - slow_since < 8s) {
+    patrol(laptop, divide, ++sent);
+    std::this_thread::sleep_for(200ms);
+    pump_all();
+  }
+  ASSERT_TRUE(wait_for([&] { return laptop.highest_acked() == 1u + static_cast<std::uint64_t>(sent); }, 30s))
+      << "the majority did not acknowledge the events sent while " << f << "'s link was slow";
+  {
+    // What the slow link did (for the log): f's view against the leader's at the end of it.
+    const auto seen_f = latest(watch_f);
+    const auto seen_l = latest(watch);
+    const auto l = leader_of(watch);
+    std::printf("slow link: %s applied %llu, leader %s applied %llu\n", f.c_str(),
+                static_cast<unsigned long long>(seen_f.contains(f) ? seen_f.at(f).applied : 0),
+                l ? l->replica.c_str() : "-",
+                static_cast<unsigned long long>(l && seen_l.contains(l->replica) ? seen_l.at(l->replica).applied : 0));
+  }
+  ASSERT_TRUE(net_->unslow(fm));
+  ASSERT_TRUE(wait_for([&] { return settled(watch, kReplicaIds); }, 45s)) << f << " did not catch up";
+  ASSERT_TRUE(patrols(2));
+  ASSERT_TRUE(wait_for([&] { return settled(watch, kReplicaIds); }, 30s));
+
+  // f never led before it had caught up with where the leader was at its restart.
+  bool seen = false;
+  for (const Status& s : statuses(watch_f, mark_f)) {
+    if (s.replica != f) continue;
+    seen = true;
+    if (s.applied >= index_at_restart) break;
+    EXPECT_FALSE(s.primary) << f << " leads term " << s.term << " on its old journal, at log index " << s.applied;
+  }
+  EXPECT_TRUE(seen) << "no status of " << f << " after its restart";
+  EXPECT_LT(old->term, old->leader.term) << "the old copy of " << f << "'s journal was not older";
+  for (Child* w : watches) {
+    EXPECT_EQ(terms_go_forward(*w), "") << w->name();
+    EXPECT_EQ(acks_never_go_back(*w), "") << w->name();
+  }
+  stop_replicas_and_check_journals("bridge/laptop", 1u + static_cast<std::uint64_t>(sent), sent);
 }
 
 }  // namespace
