@@ -92,6 +92,15 @@ std::vector<std::optional<double>> sonar(const Eigen::Vector3d& pose, const std:
   return out;
 }
 
+const reorg::Organization& ied() {
+  static const reorg::Organization org = [] {
+    auto o = reorg::config::load_organization(kSrc + "/config/organizations/ied.yaml");
+    EXPECT_TRUE(o.has_value());
+    return *o;
+  }();
+  return org;
+}
+
 // --- GridPlanner ------------------------------------------------------------------------------
 
 TEST(GridPlanner, ThePathBehindTheCrateKeepsTheInflatedFootprintClear) {
@@ -475,6 +484,52 @@ TEST(Navigator, TheDefuserCarriesAroundTheCrateToTheSafeZone) {
   EXPECT_GT(closest, params.robot_radius);
 }
 
+TEST(Navigator, TheDefuserRoleTakesIed1ToTheSafeZoneAroundTheCrate) {
+  // Issue 13's demo: defuser-1 from its start (5, 1) to ied-1 at (6, 14), then to the lab's safe
+  // zone (18.25, 1.75) with the object: the straight carry crosses the crate. A gripper that takes
+  // 0.5 s per move and holds an object within 0.5 m of the jaws; the crate seen by the sonar.
+  const auto cfg = load_robot_config(kSrc + "/config/robots/defuser.yaml", &ied());
+  ASSERT_TRUE(cfg.has_value()) << cfg.error().message;
+  ASSERT_TRUE(cfg->defuser && cfg->safe_zone && cfg->navigation.map);
+  Defuser d{*cfg->defuser, *cfg->safe_zone, cfg->navigation};
+  Eigen::Vector2d object{6.0, 14.0};
+  ASSERT_TRUE(d.start(reorg::Params{{"object", reorg::Value{std::string{"ied-1"}}},
+                                    {"position", reorg::Value{reorg::Point{object.x(), object.y()}}}},
+                      kT0)
+                  .has_value());
+  Perception per;
+  per.pose = {5.0, 1.0, std::numbers::pi / 2};
+  GripperPhase g = GripperPhase::kClosed;
+  std::optional<std::pair<GripperCommand, TimePoint>> moving;
+  Actions a;
+  double closest = std::numeric_limits<double>::infinity();
+  const double grip = cfg->defuser->grip_distance;
+  for (int i = 0; i < 20000 && a.outcome == Outcome::kRunning; ++i) {
+    const TimePoint now = kT0 + i * 100ms;
+    const Eigen::Vector2d jaws = per.pose.head<2>() + grip * Eigen::Vector2d{std::cos(per.pose.z()), std::sin(per.pose.z())};
+    if (moving && now - moving->second >= 500ms) {
+      g = moving->first == GripperCommand::kOpen ? GripperPhase::kOpen
+          : (jaws - object).norm() < 0.5         ? GripperPhase::kHolding
+                                                 : GripperPhase::kClosed;
+      moving.reset();
+    }
+    per.gripper = g;
+    per.ranges.sonar_m = sonar(per.pose, {kCrate});
+    a = d.step(now, per);
+    if (a.gripper) {
+      moving = std::pair{*a.gripper, now};
+      g = *a.gripper == GripperCommand::kOpen ? GripperPhase::kOpening : GripperPhase::kClosing;
+    }
+    if (a.velocity) drive(per.pose, *a.velocity, 0.1);
+    if (g == GripperPhase::kHolding) object = per.pose.head<2>() + grip * Eigen::Vector2d{std::cos(per.pose.z()), std::sin(per.pose.z())};
+    closest = std::min(closest, distance_to_boundary(kCrate, per.pose.head<2>()));
+    ASSERT_FALSE(contains(kCrate, per.pose.head<2>()));
+  }
+  EXPECT_EQ(a.outcome, Outcome::kAchieved) << a.reason;
+  EXPECT_LT((object - cfg->safe_zone->center).norm(), cfg->safe_zone->radius) << "ied-1 ends in the safe zone";
+  EXPECT_GT(closest, cfg->navigation.robot_radius) << "the defuser's disc never touched the crate";
+}
+
 TEST(Navigator, TheIdentifierFailsItsGoalWhenBlockedForGood) {
   IdentifierParams ip;
   ip.approach_timeout_s = 1000.0;
@@ -499,14 +554,6 @@ TEST(Navigator, TheIdentifierFailsItsGoalWhenBlockedForGood) {
 
 // --- the robot file and the world file ------------------------------------------------------
 
-const reorg::Organization& ied() {
-  static const reorg::Organization org = [] {
-    auto o = reorg::config::load_organization(kSrc + "/config/organizations/ied.yaml");
-    EXPECT_TRUE(o.has_value());
-    return *o;
-  }();
-  return org;
-}
 
 TEST(NavMap, ShippedRobotsNameTheLabMap) {
   for (const char* name : {"patroller", "identifier", "defuser"}) {
