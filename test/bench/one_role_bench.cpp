@@ -250,6 +250,11 @@ int bench_size(const Options& o, int agents, int goals, int count) {
     zero += r.gap == 0 ? 1 : 0;
     worst_gap = std::max(worst_gap, r.gap);
   }
+  std::string hardest;  // the instances that reached the work limit
+  for (std::size_t i = 0; i < bnb.size(); ++i) {
+    if (bnb[i].ok && bnb[i].work >= o.work_limit) hardest += fmt::format(" {}", i);
+  }
+  if (!hardest.empty()) fmt::print("{}: bnb reached its work limit on instances{} (ids in {})\n", size, hardest, in_path);
   print_row(size, "bnb", ms, count, zero,
             fmt::format("work p50 {:.0f} p99 {:.0f} max {:.0f}; largest gap {}; failed {}", percentile(work, 0.5),
                         percentile(work, 0.99), work.empty() ? 0.0 : *std::max_element(work.begin(), work.end()),

@@ -2,7 +2,8 @@
 // possesses changes up and down, agents lost and back, forbid/allow, explicit reorganizations),
 // every reported potential equals the one recomputed from the organization and the agents as
 // they are now, the reported oaf is their sum and never above the optimum of the current team
-// (the exhaustive reference), and `mode` is `none` exactly when the reorganizer did not run.
+// (the exhaustive reference), and `mode` is `none` exactly when the reorganizer did not run;
+// a quarter of the steps are batches of two inputs (defer, defer, flush).
 // Seeds are fixed, so a failure names its walk and step.
 #include <random>
 #include <string>
@@ -176,7 +177,16 @@ TEST(ControlProperty, ReportedPotentialsAndOafAreTheCurrentOnesAfterEveryStep) {
     int next_n = 1;
     for (int s = 0; s < kSteps; ++s) {
       const Input in = walk.input(cc, agents, next_n);
-      auto r = cc.apply(in);
+      Result<StepReport> r = fail(ErrorCode::kInvalidInput, "not applied");
+      if (walk.coin(0.25)) {
+        // A batch of two, reasoned about once (the service's way).
+        const bool first_ok = cc.defer(in).has_value();
+        const bool second_ok = cc.defer(walk.input(cc, agents, next_n)).has_value();
+        if (!first_ok && !second_ok) continue;
+        r = cc.flush();
+      } else {
+        r = cc.apply(in);
+      }
       if (!r) continue;  // rejected: nothing changed
       ++steps;
       if (!r->reorganized && !r->updated.empty()) ++unchanged_with_new_potential;
