@@ -9,6 +9,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <numbers>
+
+#include <fmt/format.h>
 
 #include <gtest/gtest.h>
 
@@ -16,6 +19,8 @@
 #include "cadre/arcos/transport.hpp"
 #include "cadre/bridge/nav_map.hpp"
 #include "cadre/bridge/navigator.hpp"
+#include "cadre/bridge/robot_config.hpp"
+#include "cadre/bridge/roles.hpp"
 #include "cadre/bridge_app/base_link.hpp"
 #include "cadre/sim_world/world.hpp"
 
@@ -186,6 +191,166 @@ TEST(NavigationInSim, TheWorldPoseIsKeptAcrossAReconnect) {
   EXPECT_NE(log.find("base: subtype 'p3at-sh'"), std::string::npos) << log;
   EXPECT_NE(log.find("base: CONFIG:"), std::string::npos) << log;
   EXPECT_NE(log.find("re-anchored"), std::string::npos) << log;
+}
+
+// Two robots driving at once, head on along the same line: each sees the other on its sonar,
+// plans around it (and recovers if they meet), and both arrive without touching.
+TEST(NavigationInSim, TwoRobotsSwapPlacesHeadOn) {
+  auto spec = lab_spec();
+  spec.robots[3].start = {4.0, 5.0, 0.0};                 // identifier-1
+  spec.robots[4].start = {13.0, 5.0, std::numbers::pi};   // defuser-1
+  sim_world::World world(std::move(spec), kT0);
+  struct Side {
+    std::size_t robot;
+    Eigen::Vector2d goal;
+    std::unique_ptr<arcos::BaseDriver> base;
+    std::optional<bridge_app::BaseLink> link;
+    std::optional<bridge::Navigator> nav;
+    bridge::NavStatus status = bridge::NavStatus::kDriving;
+  };
+  std::vector<Side> sides(2);
+  sides[0].robot = 3, sides[0].goal = {13.0, 5.0};
+  sides[1].robot = 4, sides[1].goal = {4.0, 5.0};
+  const bridge::NavigationParams params = lab_navigation();
+  TimePoint t = kT0;
+  std::vector<std::string> log;
+  for (auto& s : sides) {
+    const std::size_t r = s.robot;
+    s.base = std::make_unique<arcos::BaseDriver>(arcos::DriverConfig{}, [&world, r]() -> Result<std::unique_ptr<arcos::Transport>> {
+      auto pair = arcos::make_socketpair();
+      if (!pair) return std::unexpected(pair.error());
+      world.attach_base(r, std::move(pair->a));
+      return std::unique_ptr<arcos::Transport>(std::make_unique<arcos::FdTransport>(std::move(pair->b), "socketpair"));
+    });
+    s.link.emplace(world.spec().robots[r].start);
+    s.nav.emplace(params, bridge::FollowerParams{.max_speed = 0.4});
+    (void)s.base->connect(t);
+  }
+  int blocked = 0;
+  double closest = std::numeric_limits<double>::infinity();
+  auto tick = [&] {
+    t += 20ms;
+    world.step(t);
+    for (auto& s : sides) {
+      s.base->step(t);
+      for (auto& l : s.link->update(s.base->state(), s.base->connection(), s.base->take_events())) log.push_back(l);
+      if (world.blocked(s.robot)) ++blocked;
+    }
+    closest = std::min(closest, (world.true_pose(3) - world.true_pose(4)).head<2>().norm());
+  };
+  for (int i = 0; i < 100; ++i) tick();
+  for (auto& s : sides) {
+    ASSERT_TRUE(s.base->state().connected);
+    ASSERT_TRUE(s.nav->go_to(s.link->world_pose(s.base->state()).head<2>(), s.goal, t).has_value());
+  }
+  for (int step = 0; step < 3000; ++step) {   // 300 s at 10 Hz
+    bool all_done = true;
+    for (auto& s : sides) {
+      if (s.status != bridge::NavStatus::kDriving) {
+        s.base->set_velocity(0.0, 0.0, t);
+        continue;
+      }
+      all_done = false;
+      bridge::Perception p;
+      p.pose = s.link->world_pose(s.base->state());
+      p.ranges = bridge_app::BaseLink::sensing(s.base->state(), t, params.avoid.sonar_max_age_s);
+      const bridge::NavStep n = s.nav->step(t, p);
+      for (const auto& line : n.notes) log.push_back(fmt::format("robot {}: {}", s.robot, line));
+      s.status = n.status;
+      if (n.status == bridge::NavStatus::kFailed) log.push_back(fmt::format("robot {} failed: {}", s.robot, n.reason));
+      s.base->set_velocity(n.velocity.v, n.velocity.w, t);
+    }
+    if (all_done) break;
+    for (int i = 0; i < 5; ++i) tick();
+  }
+  std::string text;
+  for (const auto& l : log) text += l + "\n";
+  for (const auto& s : sides) {
+    EXPECT_EQ(s.status, bridge::NavStatus::kArrived) << "robot " << s.robot << "\n" << text;
+    EXPECT_LT((world.true_pose(s.robot).head<2>() - s.goal).norm(), 0.4) << text;
+  }
+  EXPECT_GE(closest, 2.0 * world.spec().robot_radius_m) << text;
+  EXPECT_EQ(blocked, 0) << text;
+}
+
+// The lab's three patrollers, each on its strip of the area (as the AreaDivider makes them), all
+// driving at once from the start row: coverage paths that skip the crate, the neighbours seen on
+// the sonar, one full pass each without touching the crate or each other.
+TEST(NavigationInSim, ThreePatrollersCoverTheirStripsWithoutTouching) {
+  auto cfg = bridge::load_robot_config(kSrc + "/config/robots/patroller.yaml");
+  ASSERT_TRUE(cfg.has_value()) << cfg.error().message;
+  ASSERT_TRUE(cfg->patroller && cfg->navigation.map);
+  sim_world::World world(lab_spec(), kT0);
+  const auto strips = bridge::divide_vertical(cfg->navigation.map->area, 3);
+  struct Patrol {
+    std::size_t robot;
+    std::unique_ptr<arcos::BaseDriver> base;
+    std::optional<bridge_app::BaseLink> link;
+    std::unique_ptr<bridge::Patroller> role;
+  };
+  std::vector<Patrol> team(3);
+  TimePoint t = kT0;
+  std::vector<std::string> log;
+  for (std::size_t k = 0; k < 3; ++k) {
+    Patrol& p = team[k];
+    p.robot = k;
+    p.base = std::make_unique<arcos::BaseDriver>(arcos::DriverConfig{}, [&world, k]() -> Result<std::unique_ptr<arcos::Transport>> {
+      auto pair = arcos::make_socketpair();
+      if (!pair) return std::unexpected(pair.error());
+      world.attach_base(k, std::move(pair->a));
+      return std::unique_ptr<arcos::Transport>(std::make_unique<arcos::FdTransport>(std::move(pair->b), "socketpair"));
+    });
+    p.link.emplace(world.spec().robots[k].start);
+    p.role = std::make_unique<bridge::Patroller>(*cfg->patroller, fmt::format("p{}", k), cfg->navigation);
+    const reorg::Params goal{{"area_id", reorg::Value{std::string(1, static_cast<char>('A' + k))}},
+                             {"area", reorg::Value{bridge::to_model(strips[k])}}};
+    ASSERT_TRUE(p.role->start(goal, t).has_value());
+    (void)p.base->connect(t);
+  }
+  int blocked = 0;
+  double closest_robots = std::numeric_limits<double>::infinity();
+  double closest_crate = std::numeric_limits<double>::infinity();
+  const auto& crate = world.spec().obstacles[0].polygon;
+  auto tick = [&] {
+    t += 20ms;
+    world.step(t);
+    for (auto& p : team) {
+      p.base->step(t);
+      (void)p.link->update(p.base->state(), p.base->connection(), p.base->take_events());
+      if (world.blocked(p.robot)) ++blocked;
+      closest_crate = std::min(closest_crate, distance_to(crate, world.true_pose(p.robot).head<2>()));
+    }
+    for (std::size_t a = 0; a < 3; ++a) {
+      for (std::size_t b = a + 1; b < 3; ++b) {
+        closest_robots = std::min(closest_robots, (world.true_pose(a) - world.true_pose(b)).head<2>().norm());
+      }
+    }
+  };
+  for (int i = 0; i < 100; ++i) tick();
+  for (int step = 0; step < 7000; ++step) {   // 700 s at 10 Hz
+    bool all_passed = true;
+    for (auto& p : team) {
+      bridge::Perception per;
+      per.pose = p.link->world_pose(p.base->state());
+      per.ranges = bridge_app::BaseLink::sensing(p.base->state(), t, cfg->navigation.avoid.sonar_max_age_s);
+      const bridge::Actions a = p.role->step(t, per);
+      for (const auto& line : a.log) log.push_back(fmt::format("patroller {}: {}", p.robot + 1, line));
+      if (a.velocity) p.base->set_velocity(a.velocity->v, a.velocity->w, t);
+      all_passed = all_passed && p.role->passes() >= 1;
+    }
+    if (all_passed) break;
+    for (int i = 0; i < 5; ++i) tick();
+  }
+  std::string text;
+  for (const auto& l : log) text += l + "\n";
+  for (const auto& p : team) {
+    EXPECT_GE(p.role->passes(), 1) << "patroller " << p.robot + 1 << " at " << world.true_pose(p.robot).transpose()
+                                   << "\n" << text;
+  }
+  EXPECT_EQ(blocked, 0) << text;
+  EXPECT_GT(closest_crate, world.spec().robot_radius_m) << text;
+  EXPECT_GE(closest_robots, 2.0 * world.spec().robot_radius_m) << text;
+  if (std::getenv("CADRE_NAV_LOG") != nullptr) std::fprintf(stderr, "%s", text.c_str());
 }
 
 TEST(NavigationInSim, WorldFilesMarkObstaclesThatAreNotOnTheMap) {

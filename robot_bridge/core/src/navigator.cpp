@@ -186,10 +186,13 @@ bool Navigator::replan(const Eigen::Vector2d& from, double min_ahead, bool fresh
     if (!near_sensed(q) && planner_.free(q)) {
       ++tried;
       if (auto leg = planner_.plan(from, q, pts)) {
+        const Path before = follower_.path();
         set_plan(std::move(*leg), s, last_replan_, fresh);
         ++replans_;
-        out.notes.push_back(fmt::format("replanned to {} ({:.1f} m along the route) around {} sensed points",
-                                        show(q), s, pts.size()));
+        if (follower_.path() != before) {
+          out.notes.push_back(fmt::format("replanned to {} ({:.1f} m along the route) around {} sensed points",
+                                          show(q), s, pts.size()));
+        }
         return true;
       }
     }
