@@ -327,7 +327,8 @@ Path GridPlanner::coverage(const Path& path, const Eigen::Vector2d& from) const 
     auto leg = plan(at, run.front());
     if (!leg) continue;   // unreachable: skipped
     if (out.empty()) {
-      if (leg->size() > 2) out.insert(out.end(), leg->begin(), leg->end() - 1);
+      // A detour from a free `from` is kept; from a blocked one the route starts at the run.
+      if (leg->size() > 2 && free_in(blocked_, at)) out.insert(out.end(), leg->begin(), leg->end() - 1);
     } else {
       out.insert(out.end(), leg->begin() + 1, leg->end() - 1);
     }

@@ -100,15 +100,16 @@ Result<void> Navigator::go_to(const Eigen::Vector2d& from, const Eigen::Vector2d
 
 void Navigator::follow(const Path& route, const Eigen::Vector2d& from, TimePoint now) {
   coverage_ = true;
-  route_ = planner_.coverage(route, from);
+  // The route itself starts at its first free point; the leg from the robot is planned apart,
+  // so that the next pass (restart) does not drive back to where this one started.
+  route_ = route.empty() ? route : planner_.coverage(route, route.front());
   route_s_ = cumulative(route_);
-  phase_ = Phase::kFollow;
-  tries_ = 0;
-  skip_ = 0.0;
   progress_at_recovery_ = progress_base_ + follower_.progress();
-  status_ = route_.empty() ? NavStatus::kArrived : NavStatus::kDriving;
-  if (route_.empty()) return;
-  set_plan({}, 0.0, now, true);
+  if (route_.empty()) {
+    status_ = NavStatus::kArrived;
+    return;
+  }
+  restart(from, now);
 }
 
 void Navigator::restart(const Eigen::Vector2d& from, TimePoint now) {
@@ -118,8 +119,9 @@ void Navigator::restart(const Eigen::Vector2d& from, TimePoint now) {
   skip_ = 0.0;
   status_ = NavStatus::kDriving;
   Path leg;
-  if (!planner_.segment_free(from, route_.front())) {
-    if (auto l = planner_.plan(from, route_.front())) leg = std::move(*l);
+  if (!planner_.segment_free(from, route_.front(), sensed())) {
+    if (auto l = planner_.plan(from, route_.front(), sensed())) leg = std::move(*l);
+    else if (auto m = planner_.plan(from, route_.front())) leg = std::move(*m);
   }
   set_plan(std::move(leg), 0.0, now, true);
 }
