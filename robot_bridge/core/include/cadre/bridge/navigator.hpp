@@ -23,7 +23,7 @@
 // Replan: the route is the goal (go_to) or the coverage path (follow); the target is the first
 // route point after the blocked stretch (the route's points within inflation of a sensed point
 // ahead; after a recovery, at least 1 m ahead), free of sensed points, to which the planner
-// finds a path with the sensed points; the plan is that path, then the route's rest. When the
+// finds a path with the sensed points (at most 8 targets tried, 0.25 m apart); the plan is that path, then the route's rest. When the
 // sensed points close every way to a go_to's goal, the plan ignores them (the avoidance still
 // acts; they may move away); when even the map has no path, the go_to fails.
 // Deterministic given the inputs. Thread-safety: none (the owning role's).
