@@ -76,6 +76,12 @@ goals:                                          # Figure 3
     - {from: HumanIdentification, to: DefuseIED, on: defuse}
   precedes: []                                  # the IED tree has no precedence
 
+objects:                                        # one object per physical thing (config/README.md)
+  report: identify                              # a patroller's report of a suspicious object
+  id_param: object                              # replaced by the team's id: object-1, object-2, ...
+  position_param: position
+  gate_m: 3.0                                   # a report within 3 m of a known object is that object
+
 roles:                                          # Table 1: one role per leaf goal
   - id: UserInteraction
     requires: [UserInterface]

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <initializer_list>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -297,6 +298,55 @@ TEST(Teams, PolicyAgentMissingFromTheTeamIsAWarning) {
   EXPECT_GT(warnings[0].where.line, 0);
 }
 
+// --- objects: one object per physical thing ------------------------------------------------------
+
+std::string ied_text() {
+  std::ifstream f{std::string{CADRE_SOURCE_DIR} + "/config/organizations/ied.yaml"};
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+std::string ied_with_objects(const std::string& section) {
+  std::string text = ied_text();
+  const auto from = text.find("objects:");
+  const auto to = text.find("\nroles:");
+  if (from == std::string::npos || to == std::string::npos) return "ied.yaml has no objects section";
+  return text.substr(0, from) + section + text.substr(to);
+}
+
+std::string objects_error(const std::string& section) {
+  auto org = parse_organization(ied_with_objects(section), "ied.yaml");
+  return org ? std::string{"(parsed without error)"} : org.error().message;
+}
+
+TEST(Organization, TheIedOrganizationNamesItsObjectReports) {
+  auto org = parse_organization(ied_text(), "ied.yaml");
+  ASSERT_TRUE(org) << org.error().message;
+  ASSERT_TRUE(org->objects);
+  EXPECT_EQ(org->objects->report, EventClassId{"identify"});
+  EXPECT_EQ(org->objects->id_param, "object");
+  EXPECT_EQ(org->objects->position_param, "position");
+  EXPECT_DOUBLE_EQ(org->objects->gate_m, 3.0);
+}
+
+TEST(BadOrganization, AnObjectsSectionMustNameAReportEventWithAStringIdAndAPointPosition) {
+  EXPECT_EQ(objects_error("objects: {report: identify, id_param: object, position_param: position}\n"),
+            "(parsed without error)");
+  EXPECT_THAT(objects_error("objects: {report: identfy, id_param: object, position_param: position}\n"),
+              HasSubstr("did you mean 'identify'?"));
+  EXPECT_THAT(objects_error("objects: {report: identify, id_param: position, position_param: position}\n"),
+              HasSubstr("'id_param' of 'objects': parameter 'position' of event 'identify' is not a string"));
+  EXPECT_THAT(objects_error("objects: {report: identify, id_param: object, position_param: where}\n"),
+              HasSubstr("'position_param' of 'objects': event 'identify' has no parameter 'where'"));
+  EXPECT_THAT(objects_error("objects: {report: identify, id_param: object, position_param: position, gate_m: 0}\n"),
+              HasSubstr("gate_m is 0, expected a distance in metres above 0"));
+  EXPECT_THAT(objects_error("objects: {report: identify, id_param: object}\n"),
+              HasSubstr("missing key 'position_param'"));
+  EXPECT_THAT(objects_error("objects: {report: identify, id_param: object, position_param: position, gate: 2}\n"),
+              HasSubstr("unknown key 'gate'"));
+}
+
 // --- bad organizations: one per class of mistake --------------------------------------------------
 
 TEST(BadOrganization, MiniOrganizationIsGood) {
@@ -319,7 +369,7 @@ TEST(BadOrganization, UnknownTopLevelKeySuggestsTheClosest) {
   EXPECT_THAT(msg,
               HasSubstr("org.yaml:18:1: error: unknown key 'agent_type' in the organization file, expected "
                         "one of: organization, description, capabilities, events, goals, roles, agent_types, "
-                        "policies; did you mean 'agent_types'?"));
+                        "policies, objects; did you mean 'agent_types'?"));
   EXPECT_THAT(msg, HasSubstr("org.yaml:1:1: error: missing key 'agent_types' in the organization file"));
 }
 

@@ -420,6 +420,109 @@ TEST(ReplicatedDigests, TwoStatesFedTheSameCommandsHaveEqualDigestsAfterEach) {
   EXPECT_GT(a.senders().size(), 1u);
 }
 
+// --- objects: one object per physical thing (the organization's `objects:`) ----------------
+
+Input identify(const std::string& object, double x, double y, GoalId patrol_goal = GoalId{5}) {
+  return AppEvent{EventClassId{"identify"}, {{"object", object}, {"position", Point{x, y}}}, patrol_goal};
+}
+// IdentifyObject goals in the tree, with their object parameter.
+std::vector<std::string> identify_goals(const ReplicatedState& s) {
+  std::vector<std::string> out;
+  for (const auto& [id, g] : s.control().goals().instances()) {
+    if (g.cls != GoalClassId{"IdentifyObject"}) continue;
+    auto it = g.params.find("object");
+    out.push_back(it != g.params.end() && std::holds_alternative<std::string>(it->second)
+                      ? std::get<std::string>(it->second)
+                      : std::string{"?"});
+  }
+  return out;
+}
+
+// A patrol area (goal 5) to report objects from, as a patroller does.
+ReplicatedState with_patrol_area() {
+  ReplicatedState s = started();
+  step(s, 1, 1000, {from("bridge/laptop", 1, 1, monitor(20)), from("bridge/laptop", 1, 2, patrol("P1"))});
+  const GoalInstance* g = s.control().goals().find(GoalId{5});
+  EXPECT_TRUE(g != nullptr && g->cls == GoalClassId{"PatrolArea"});
+  return s;
+}
+
+TEST(ReplicatedObjects, ReportsOfOneThingFromSeveralRobotsMakeOneObjectAndOneIdentifyGoal) {
+  ReplicatedState s = with_patrol_area();
+  // Three reports of one thing, 1.5 to 2.5 m apart, by two robots with their own numbering.
+  const Applied a = step(s, 1, 2000,
+                         {from("bridge/patroller-1", 1, 1, identify("patroller-1.608957-1", 4.0, 6.0)),
+                          from("bridge/patroller-2", 1, 1, identify("patroller-2.1-1", 5.5, 6.0)),
+                          from("bridge/patroller-1", 1, 2, identify("patroller-1.608957-2", 4.0, 8.5))});
+  EXPECT_EQ(identify_goals(s), std::vector<std::string>{"object-1"});
+  ASSERT_EQ(s.objects().objects().size(), 1u);
+  const TrackedObject& o = s.objects().objects().begin()->second;
+  EXPECT_EQ(o.id, "object-1");
+  EXPECT_EQ(o.reports, 3u);
+  EXPECT_EQ(o.first_reporter, "bridge/patroller-1");
+  EXPECT_GT(o.position.x, 4.0);  // the estimate moved towards the later reports
+  EXPECT_GT(o.position.y, 6.0);
+  EXPECT_EQ(s.objects().merged(), 2u);
+  EXPECT_TRUE(logged(a, "is object-1")) << "a merged report is logged";
+  for (const Ack& ack : a.acks) EXPECT_EQ(ack.rejected_seq, 0u) << ack.source << " " << ack.reason;
+}
+
+TEST(ReplicatedObjects, ObjectsFartherApartThanTheGateAreDistinctWithIdsThatNeverRepeat) {
+  ReplicatedState s = with_patrol_area();
+  // The same reporter id for two things (a role instance numbering from 1 again), 6 m apart.
+  step(s, 1, 2000,
+       {from("bridge/patroller-1", 1, 1, identify("p-1", 4.0, 6.0)), from("bridge/patroller-3", 1, 1, identify("p-1", 10.0, 6.0))});
+  EXPECT_EQ(identify_goals(s), (std::vector<std::string>{"object-1", "object-2"}));
+  // A robot restarted with a new incarnation reports the first one again: still object-1.
+  step(s, 1, 3000, {from("bridge/patroller-1", 2, 1, identify("p-1", 4.5, 5.5))});
+  EXPECT_EQ(identify_goals(s).size(), 2u);
+  EXPECT_EQ(s.objects().objects().size(), 2u);
+}
+
+TEST(ReplicatedObjects, AnIdentifiedObjectIsNeverRaisedAgain) {
+  ReplicatedState s = with_patrol_area();
+  step(s, 1, 2000, {from("bridge/patroller-1", 1, 1, identify("x", 4.0, 6.0))});
+  GoalId identify_goal{0};
+  for (const auto& [id, g] : s.control().goals().instances()) {
+    if (g.cls == GoalClassId{"MachineIdentification"}) identify_goal = id;
+  }
+  ASSERT_NE(identify_goal.value, 0u);
+  step(s, 1, 3000, {from("bridge/patroller-2", 1, 1, GoalAchieved{identify_goal})});  // inert, by machine
+  const std::size_t goals_before = goal_count(s);
+  step(s, 1, 4000, {from("bridge/patroller-2", 1, 2, identify("y", 4.2, 6.3))});
+  EXPECT_EQ(goal_count(s), goals_before) << "a report of the identified object made goals";
+  EXPECT_EQ(s.objects().objects().begin()->second.reports, 2u);
+}
+
+TEST(ReplicatedObjects, AReportWithoutAPositionIsRejectedAloneAndTheTableSurvivesASnapshot) {
+  ReplicatedState s = with_patrol_area();
+  const Applied a = step(
+      s, 1, 2000,
+      {from("bridge/patroller-1", 1, 1, AppEvent{EventClassId{"identify"}, {{"object", std::string{"x"}}}, GoalId{5}}),
+       from("bridge/patroller-1", 1, 2, identify("x", 4.0, 6.0)), from("bridge/patroller-2", 1, 1, identify("z", 20.0, 6.0))});
+  ASSERT_FALSE(a.acks.empty());
+  bool rejected = false;
+  for (const Ack& ack : a.acks) rejected = rejected || (ack.source == "bridge/patroller-1" && ack.rejected_seq == 1);
+  EXPECT_TRUE(rejected) << "the report without a position was not rejected";
+  EXPECT_EQ(identify_goals(s), (std::vector<std::string>{"object-1", "object-2"}));
+  auto b = ReplicatedState::restore(ied(), s.snapshot());
+  ASSERT_TRUE(b) << b.error().message;
+  EXPECT_EQ(digests(*b), digests(s));
+  ASSERT_EQ(b->objects().objects().size(), 2u);
+  // Both go on alike: a report near object-2 merges on each.
+  auto x = s.apply(Command{1, 5000, {from("bridge/patroller-3", 1, 1, identify("q", 19.0, 6.5))}}, s.applied_index() + 1);
+  auto y = b->apply(Command{1, 5000, {from("bridge/patroller-3", 1, 1, identify("q", 19.0, 6.5))}}, b->applied_index() + 1);
+  ASSERT_TRUE(x && y);
+  EXPECT_EQ(digests(*b), digests(s));
+  EXPECT_EQ(b->objects().merged(), 1u);
+  // A snapshot's table is checked.
+  std::string bad = s.snapshot();
+  const auto at = bad.find("\"next\":");
+  ASSERT_NE(at, std::string::npos);
+  bad.replace(at, 7, "\"next\":0,\"was\":");
+  EXPECT_FALSE(ReplicatedState::restore(ied(), bad));
+}
+
 TEST(ReplicatedSnapshot, ARestoredStateHasEqualDigestsAndBehavesIdentically) {
   Retention r;
   r.final_goals = 2;

@@ -33,8 +33,9 @@ constexpr std::size_t kMaxDeclared = 4096;
 constexpr std::size_t kMaxGoalClasses = 256;
 constexpr std::size_t kMaxGoalRelations = 512;  // triggers, and precedences
 
-constexpr std::array<std::string_view, 8> kTopKeys{"organization", "description", "capabilities", "events",
-                                                   "goals",        "roles",       "agent_types",  "policies"};
+constexpr std::array<std::string_view, 9> kTopKeys{"organization", "description", "capabilities", "events",  "goals",
+                                                   "roles",        "agent_types", "policies",     "objects"};
+constexpr std::array<std::string_view, 4> kObjectKeys{"report", "id_param", "position_param", "gate_m"};
 constexpr std::array<std::string_view, 2> kCapabilityKeys{"id", "description"};
 constexpr std::array<std::string_view, 3> kEventKeys{"id", "params", "description"};
 constexpr std::array<std::string_view, 4> kGoalsKeys{"root", "classes", "triggers", "precedes"};
@@ -88,6 +89,7 @@ class OrganizationReader {
     if (auto v = m->require(r_, "roles", "a list of {id, requires, achieves} maps")) read_roles(*v, org);
     if (auto v = m->require(r_, "agent_types", "a list of {id, possesses} maps")) read_agent_types(*v, org);
     if (auto v = m->get("policies")) read_policies(*v, org);
+    if (auto v = m->get("objects")) read_objects(*v, org);
   }
 
  private:
@@ -399,6 +401,56 @@ class OrganizationReader {
       }
       org.agent_types.push_back(std::move(t));
     }
+  }
+
+  // objects: {report: EVENT, id_param: P, position_param: Q, gate_m: D}; the event must declare
+  // P a string and Q a point.
+  void read_objects(const Val& v, Organization& org) {
+    auto m = MapView::open(r_, v, "'objects'");
+    if (!m) return;
+    m->check_keys(r_, kObjectKeys);
+    ObjectPolicy p;
+    p.where = r_.where(v.mark);
+    const EventClass* event = nullptr;
+    if (auto x = m->require(r_, "report", "the event class that reports an object")) {
+      if (auto id = ref(*x, names_.events, "'report' of 'objects'")) {
+        p.report = EventClassId{*id};
+        for (const EventClass& e : org.goals.events) {
+          if (e.id == p.report) event = &e;
+        }
+      }
+    }
+    auto param = [&](std::string_view key, ParamType type, std::string_view type_name, std::string& out) {
+      auto x = m->require(r_, key, fmt::format("a {} parameter of the report event", type_name));
+      if (!x) return;
+      auto name = detail::read_id(r_, *x, fmt::format("'{}' of 'objects'", key));
+      if (!name || event == nullptr) return;
+      for (const ParamSpec& spec : event->params) {
+        if (spec.name != *name) continue;
+        if (spec.type != type) {
+          r_.error(x->mark, fmt::format("'{}' of 'objects': parameter '{}' of event '{}' is not a {}", key, *name,
+                                        event->id.value(), type_name),
+                   fmt::format("a {} parameter", type_name));
+          return;
+        }
+        out = *name;
+        return;
+      }
+      r_.error(x->mark, fmt::format("'{}' of 'objects': event '{}' has no parameter '{}'", key, event->id.value(), *name),
+               fmt::format("one of its {} parameters", type_name));
+    };
+    param("id_param", ParamType::kString, "string", p.id_param);
+    param("position_param", ParamType::kPoint, "point", p.position_param);
+    if (auto x = m->get("gate_m")) {
+      if (auto d = detail::read_real(r_, *x, "gate_m")) {
+        if (!(*d > 0.0) || *d > 1e6) {
+          r_.error(x->mark, fmt::format("gate_m is {}", *d), "a distance in metres above 0 and at most 1e6");
+        } else {
+          p.gate_m = *d;
+        }
+      }
+    }
+    if (!p.report.value().empty() && !p.id_param.empty() && !p.position_param.empty()) org.objects = std::move(p);
   }
 
   void read_policies(const Val& v, Organization& org) {

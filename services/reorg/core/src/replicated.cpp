@@ -294,6 +294,7 @@ Result<ReplicatedState> ReplicatedState::start(const Organization& org, const st
   auto report = cc.start();
   if (!report) return std::unexpected(report.error());
   ReplicatedState s{std::move(cc), retention};
+  s.objects_ = ObjectTable{org.objects};
   s.note_finals(report->goals.changed);
   return s;
 }
@@ -393,6 +394,25 @@ void ReplicatedState::intake(const Envelope& e, std::uint64_t term, Applied& out
       if (e.note_rejects) {
         ack.rejected_seq = e.seq;
         ack.reason = e.note;
+      }
+    } else if (const auto* report = std::get_if<AppEvent>(&e.input); report != nullptr && objects_.is_report(*report)) {
+      // One object per physical thing: a known object's report goes no further.
+      auto a = objects_.associate(*report, e.source);
+      if (!a) {
+        out.log.push_back(fmt::format("rejected input {} (incarnation {}) of {}: {}", e.seq, e.incarnation,
+                                      printable(e.source), a.error().message));
+        ack.rejected_seq = e.seq;
+        ack.reason = a.error().message;
+      } else {
+        out.log.push_back(a->log);
+        if (a->event) {
+          if (auto ok = control_.defer(Input{std::move(*a->event)}); !ok) {
+            out.log.push_back(fmt::format("rejected input {} (incarnation {}) of {}: {}", e.seq, e.incarnation,
+                                          printable(e.source), ok.error().message));
+            ack.rejected_seq = e.seq;
+            ack.reason = ok.error().message;
+          }
+        }
       }
     } else if (auto ok = control_.defer(e.input); !ok) {
       out.log.push_back(fmt::format("rejected input {} (incarnation {}) of {}: {}", e.seq, e.incarnation,
@@ -520,13 +540,15 @@ std::string ReplicatedState::snapshot() const {
                {"expiry_floor", expiry_floor_},
                {"senders", std::move(senders)},
                {"finals", std::move(finals)},
+               {"objects", objects_.encode()},
                {"control", encode(control_.state())}});
 }
 
 Result<ReplicatedState> ReplicatedState::restore(const Organization& org, std::string_view bytes, Retention retention) {
   if (auto ok = check(retention); !ok) return std::unexpected(ok.error());
   CADRE_REPLICATED_TRY(j, parse(bytes, "snapshot"));
-  if (auto ok = object_with(j, {"format", "applied_index", "clock_ms", "expiry_floor", "senders", "finals", "control"},
+  if (auto ok = object_with(j, {"format", "applied_index", "clock_ms", "expiry_floor", "senders", "finals", "objects",
+                                "control"},
                             "snapshot");
       !ok) {
     return std::unexpected(ok.error());
@@ -547,6 +569,12 @@ Result<ReplicatedState> ReplicatedState::restore(const Organization& org, std::s
   if (!cc->started()) return fail(ErrorCode::kInvalidInput, "snapshot: the organization has not started");
 
   ReplicatedState s{std::move(*cc), retention};
+  s.objects_ = ObjectTable{org.objects};
+  if (j.contains("objects")) {  // (snapshots written before the object table have none)
+    auto objects = ObjectTable::decode(org.objects, j.at("objects"));
+    if (!objects) return fail(ErrorCode::kInvalidInput, "snapshot: {}", objects.error().message);
+    s.objects_ = std::move(*objects);
+  }
   s.applied_index_ = applied_index;
   s.clock_ms_ = clock_ms;
   s.expiry_floor_ = floor;
@@ -638,6 +666,7 @@ StateDigests digests(const ReplicatedState& s) {
     state.number(a.potential);
   }
   state.number(cs.next_goal_id.value);
+  if (s.objects().policy()) state.text(s.objects().digest_text());
   state.number(cs.pins.size());
   for (const GoalPin& p : cs.pins) {
     state.text(p.goal_class.value());

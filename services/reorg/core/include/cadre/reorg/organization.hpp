@@ -115,6 +115,15 @@ struct Policies {
   std::vector<BehaviouralPolicy> behavioural;
 };
 
+// One object per physical thing (objects.hpp, ObjectTable): which event reports an object found.
+struct ObjectPolicy {
+  EventClassId report;         // the event a robot raises on finding an object
+  std::string id_param;        // its string parameter naming the object (replaced by the table's id)
+  std::string position_param;  // its point parameter
+  double gate_m = 3.0;         // a report this close to a known object (or closer) is that object
+  SourceLocation where;
+};
+
 struct Organization {
   std::string name;
   GoalModel goals;
@@ -122,6 +131,7 @@ struct Organization {
   std::vector<Role> roles;
   std::vector<AgentType> agent_types;
   Policies policies;
+  std::optional<ObjectPolicy> objects;  // none: every report is a new object
 
   [[nodiscard]] const Role* find_role(const RoleId& id) const;
   [[nodiscard]] const AgentType* find_type(const AgentTypeId& id) const;

@@ -57,6 +57,7 @@
 #include <vector>
 
 #include "cadre/reorg/control.hpp"
+#include "cadre/reorg/objects.hpp"
 #include "cadre/reorg/envelope.hpp"  // struct Envelope {source, seq, input, incarnation}
 
 namespace cadre::reorg {
@@ -142,6 +143,8 @@ class ReplicatedState {
 
   [[nodiscard]] std::uint64_t applied_index() const { return applied_index_; }
   [[nodiscard]] const ControlComponent& control() const { return control_; }
+  // The team's objects (the organization's ObjectPolicy; empty without one).
+  [[nodiscard]] const ObjectTable& objects() const { return objects_; }
   [[nodiscard]] const std::map<std::string, SenderRecord>& senders() const { return senders_; }
   [[nodiscard]] std::optional<SenderRecord> sender(const std::string& source) const;
   [[nodiscard]] std::uint64_t expiry_floor() const { return expiry_floor_; }
@@ -168,6 +171,7 @@ class ReplicatedState {
 
   ControlComponent control_;
   Retention retention_;
+  ObjectTable objects_;
   std::uint64_t applied_index_ = 0;
   std::int64_t clock_ms_ = 0;  // the highest leader time applied (0 before the first command)
   std::map<std::string, SenderRecord> senders_;

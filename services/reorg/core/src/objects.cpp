@@ -1,0 +1,127 @@
+#include "cadre/reorg/objects.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+namespace cadre::reorg {
+
+namespace {
+
+using json = nlohmann::json;
+
+std::string object_id(std::uint64_t n) { return fmt::format("object-{}", n); }
+
+}  // namespace
+
+Result<ObjectTable::Association> ObjectTable::associate(const AppEvent& report, const std::string& reporter) {
+  CADRE_EXPECTS(is_report(report));
+  const ObjectPolicy& p = *policy_;
+  auto pos = report.params.find(p.position_param);
+  const Point* at = pos == report.params.end() ? nullptr : std::get_if<Point>(&pos->second);
+  if (at == nullptr || !std::isfinite(at->x) || !std::isfinite(at->y)) {
+    return fail(ErrorCode::kInvalidInput, "object report '{}': no point parameter '{}'", report.cls.value(),
+                p.position_param);
+  }
+  std::string reported_as = "?";
+  if (auto id = report.params.find(p.id_param); id != report.params.end()) {
+    if (const auto* s = std::get_if<std::string>(&id->second)) reported_as = *s;
+  }
+  // The nearest known object within the gate (the lowest number on a tie).
+  const TrackedObject* nearest = nullptr;
+  std::uint64_t nearest_n = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& [n, o] : objects_) {
+    const double d = std::hypot(o.position.x - at->x, o.position.y - at->y);
+    if (d <= p.gate_m && d < best) {
+      best = d;
+      nearest = &o;
+      nearest_n = n;
+    }
+  }
+  Association out;
+  if (nearest != nullptr) {
+    TrackedObject& o = objects_.at(nearest_n);
+    const double w = static_cast<double>(std::min(o.reports, kMaxWeight));
+    o.position = Point{(o.position.x * w + at->x) / (w + 1.0), (o.position.y * w + at->y) / (w + 1.0)};
+    ++o.reports;
+    o.last_reporter = reporter;
+    ++merged_;
+    out.merged = true;
+    out.object = o.id;
+    out.log = fmt::format("object report '{}' of {} at ({:g}, {:g}) is {} ({:.2f} m from it; {} reports): merged",
+                          reported_as, reporter, at->x, at->y, o.id, best, o.reports);
+    return out;
+  }
+  const std::uint64_t n = next_++;
+  TrackedObject o{object_id(n), *at, 1, reporter, reporter};
+  out.object = o.id;
+  AppEvent event = report;
+  event.params.insert_or_assign(p.id_param, Value{o.id});
+  out.event = std::move(event);
+  out.log = fmt::format("object report '{}' of {} at ({:g}, {:g}): new object {}", reported_as, reporter, at->x, at->y,
+                        o.id);
+  objects_.emplace(n, std::move(o));
+  while (objects_.size() > kMaxObjects) objects_.erase(objects_.begin());
+  return out;
+}
+
+json ObjectTable::encode() const {
+  json list = json::array();
+  for (const auto& [n, o] : objects_) {
+    list.push_back({{"n", n},
+                    {"x", o.position.x},
+                    {"y", o.position.y},
+                    {"reports", o.reports},
+                    {"first_reporter", o.first_reporter},
+                    {"last_reporter", o.last_reporter}});
+  }
+  return {{"next", next_}, {"merged", merged_}, {"objects", std::move(list)}};
+}
+
+Result<ObjectTable> ObjectTable::decode(std::optional<ObjectPolicy> policy, const json& j) {
+  auto bad = [](std::string_view what) { return fail(ErrorCode::kInvalidInput, "objects: {}", what); };
+  if (!j.is_object() || !j.contains("next") || !j.contains("merged") || !j.contains("objects")) {
+    return bad("must be an object with next, merged and objects");
+  }
+  const json& next = j.at("next");
+  const json& merged = j.at("merged");
+  const json& list = j.at("objects");
+  if (!next.is_number_unsigned() || !merged.is_number_unsigned() || !list.is_array()) {
+    return bad("next and merged must be unsigned integers, objects a list");
+  }
+  if (list.size() > kMaxObjects) return bad(fmt::format("more than {} objects", kMaxObjects));
+  ObjectTable t{std::move(policy)};
+  t.next_ = next.get<std::uint64_t>();
+  t.merged_ = merged.get<std::uint64_t>();
+  if (t.next_ == 0) return bad("next must be at least 1");
+  std::uint64_t last = 0;
+  for (const json& e : list) {
+    const auto field = [&](const char* k) -> const json* { return e.is_object() && e.contains(k) ? &e.at(k) : nullptr; };
+    const json* n = field("n");
+    const json* x = field("x");
+    const json* y = field("y");
+    const json* reports = field("reports");
+    const json* first = field("first_reporter");
+    const json* latest = field("last_reporter");
+    if (n == nullptr || !n->is_number_unsigned() || x == nullptr || !x->is_number() || y == nullptr ||
+        !y->is_number() || reports == nullptr || !reports->is_number_unsigned() || first == nullptr ||
+        !first->is_string() || latest == nullptr || !latest->is_string()) {
+      return bad("an object must have n, x, y, reports, first_reporter and last_reporter");
+    }
+    const auto num = n->get<std::uint64_t>();
+    const Point at{x->get<double>(), y->get<double>()};
+    if (num <= last || num >= t.next_) return bad(fmt::format("object number {} out of order or not below next", num));
+    if (!std::isfinite(at.x) || !std::isfinite(at.y)) return bad(fmt::format("object {}: position not finite", num));
+    if (reports->get<std::uint64_t>() == 0) return bad(fmt::format("object {}: no reports", num));
+    last = num;
+    t.objects_.emplace(num, TrackedObject{object_id(num), at, reports->get<std::uint64_t>(), first->get<std::string>(),
+                                          latest->get<std::string>()});
+  }
+  return t;
+}
+
+std::string ObjectTable::digest_text() const { return encode().dump(); }
+
+}  // namespace cadre::reorg
