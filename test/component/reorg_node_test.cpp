@@ -219,6 +219,48 @@ TEST_F(ReorgNodeTest, AnAnnouncedLaptopGetsTheInitialGoalFromTheNewPrimary) {
   EXPECT_EQ(a.epoch, node_.epoch());
 }
 
+// The leader publishes the team's object table on cadre/objects: two reports of one thing are one
+// object, named by the table (object-1); a report 6 m away is another (object-2).
+TEST_F(ReorgNodeTest, TheLeaderPublishesOneObjectPerPhysicalThingOnTheObjectsTopic) {
+  auto ot = dds::Topic<cadre_ObjectReport>::create(*pp_, dds::kObjectsTopic, cadre_ObjectReport_desc,
+                                                   dds::profiles::state_topic());
+  ASSERT_TRUE(ot) << ot.error().message;
+  auto orr = dds::Reader<cadre_ObjectReport>::create(*pp_, *ot);
+  ASSERT_TRUE(orr) << orr.error().message;
+  std::map<std::string, wire::ObjectReportMessage> objects;
+  announce(laptop());
+  ASSERT_TRUE(pump([&] { return goal_of("InteractWithUser") != 0; })) << log_text();
+  const reorg::GoalId interact{goal_of("InteractWithUser")};
+  const reorg::Polygon square{{0, 0}, {20, 0}, {20, 20}, {0, 20}};
+  send(1, reorg::AppEvent{reorg::EventClassId{"monitor"}, {{"area", square}}, interact});
+  // Goals 3 MonitorArea, 4 DivideArea (replicated_test.cpp's numbering), then 5 PatrolArea.
+  send(2, reorg::AppEvent{reorg::EventClassId{"patrol"}, {{"area_id", std::string{"P1"}}, {"area", square}},
+                          reorg::GoalId{4}});
+  auto identify = [](const std::string& name, double x, double y) {
+    return reorg::AppEvent{reorg::EventClassId{"identify"},
+                           {{"object", name}, {"position", reorg::Point{x, y}}},
+                           reorg::GoalId{5}};
+  };
+  send(3, identify("test-1", 4.0, 6.0));
+  send(4, identify("test-2", 5.0, 6.5));
+  send(5, identify("test-1", 10.0, 6.0));
+  ASSERT_TRUE(pump([&] {
+    (void)orr->for_each_taken([&](auto s) {
+      if (!s.valid()) return;
+      if (auto m = wire::from_wire(s.data())) objects.insert_or_assign(m->object.value(), *m);
+    });
+    return !acks_seen_.empty() && acks_seen_.back().applied >= 5 && objects.size() >= 2;
+  })) << log_text();
+  for (const auto& a : acks_seen_) EXPECT_EQ(a.rejected_seq, 0u) << a.rejected_reason;
+  ASSERT_EQ(objects.size(), 2u);
+  ASSERT_TRUE(objects.contains("object-1") && objects.contains("object-2"));
+  EXPECT_NEAR(objects.at("object-1").position.x, 4.5, 1e-9);  // the mean of its two reports
+  EXPECT_NEAR(objects.at("object-2").position.x, 10.0, 1e-9);
+  EXPECT_EQ(objects.at("object-1").reported_by.value(), "test");
+  EXPECT_EQ(objects.at("object-1").classification, wire::ObjectClass::kSuspicious);  // its IdentifyObject is live
+  EXPECT_TRUE(logged("is object-1")) << log_text();
+}
+
 TEST_F(ReorgNodeTest, AReplicaWhoseLoopHangsLosesItsLivelinessAndRegainsItWhenItGoesOn) {
   auto rt = dds::Topic<cadre_ReplicaStatus>::create(*pp_, dds::kReplicasTopic, cadre_ReplicaStatus_desc,
                                                     dds::profiles::state_topic());

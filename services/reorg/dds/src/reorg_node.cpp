@@ -94,6 +94,7 @@ struct ReorgNode::Impl {
   std::optional<cd::Topic<cadre_Event>> events_topic;
   std::optional<cd::Topic<cadre_OperatorCommand>> commands_topic;
   std::optional<cd::Topic<cadre_GoalInstance>> goals_topic;
+  std::optional<cd::Topic<cadre_ObjectReport>> objects_topic;
   std::optional<cd::Topic<cadre_Assignment>> assignments_topic;
   std::optional<cd::Topic<cadre_Ack>> acks_topic;
   std::optional<cd::Topic<cadre_ReplicaStatus>> replicas_topic;
@@ -107,6 +108,7 @@ struct ReorgNode::Impl {
   std::optional<cd::Writer<cadre_GoalInstance>> goals_writer;
   std::optional<cd::Writer<cadre_Assignment>> assignments_writer;
   std::optional<cd::Writer<cadre_Ack>> acks_writer;
+  std::optional<cd::Writer<cadre_ObjectReport>> objects_writer;  // the leader's: the team's object table
   std::optional<cd::Writer<cadre_ReplicaStatus>> status_writer;
   std::optional<cd::Writer<cadre_RaftMessage>> raft_writer;
 
@@ -124,6 +126,9 @@ struct ReorgNode::Impl {
   bool ready = false;  // the Replica's state is current in led_term: it publishes
   std::map<GoalId, GoalState> published_goals;
   std::map<GoalId, Assignment> published_assignments;
+  std::map<std::string, wire::ObjectReportMessage> published_objects;  // by object id
+  std::size_t objects_seen = 0;  // table size and merges when last published
+  std::uint64_t objects_merged_seen = 0;
   // Registered final goal instances, oldest first: the ids in final_goal_set are the registered
   // ones; an id unregistered meanwhile (archived) stays in the deque until it reaches the front.
   std::deque<std::uint64_t> final_goals;
@@ -172,6 +177,7 @@ struct ReorgNode::Impl {
   Result<void> write_goal(const GoalInstance& g);
   Result<void> unregister_goal(std::uint64_t id);
   Result<void> write_ack(const Ack& a);
+  Result<void> publish_objects(bool goals_changed);
   Result<void> publish_status(bool force);
   void check_digests();
   void log_stuck();
@@ -286,6 +292,8 @@ Result<void> ReorgNode::Impl::create_entities() {
                                                         cd::profiles::owned_topic()));
   CADRE_TRY_EMPLACE(acks_topic,
                     cd::Topic<cadre_Ack>::create(p, cd::kAcksTopic, cadre_Ack_desc, cd::profiles::owned_topic()));
+  CADRE_TRY_EMPLACE(objects_topic, cd::Topic<cadre_ObjectReport>::create(p, cd::kObjectsTopic, cadre_ObjectReport_desc,
+                                                                         cd::profiles::state_topic()));
   CADRE_TRY_EMPLACE(replicas_topic, cd::Topic<cadre_ReplicaStatus>::create(p, cd::kReplicasTopic,
                                                                            cadre_ReplicaStatus_desc,
                                                                            cd::profiles::state_topic()));
@@ -460,9 +468,15 @@ Result<void> ReorgNode::Impl::become_leader(std::uint64_t term) {
   if (!a) return fail(a.error().code, "assignments writer: {}", a.error().message);
   auto k = cd::Writer<cadre_Ack>::create(p, *acks_topic, owned);
   if (!k) return fail(k.error().code, "acks writer: {}", k.error().message);
+  auto o = cd::Writer<cadre_ObjectReport>::create(p, *objects_topic, cd::profiles::sender_writer(config.replica_id));
+  if (!o) return fail(o.error().code, "objects writer: {}", o.error().message);
   goals_writer.emplace(std::move(*g));
   assignments_writer.emplace(std::move(*a));
   acks_writer.emplace(std::move(*k));
+  objects_writer.emplace(std::move(*o));
+  published_objects.clear();
+  objects_seen = 0;
+  objects_merged_seen = 0;
   if (auto ok = open_inputs(); !ok) return ok;
   led_term = term;
   ready = false;
@@ -474,6 +488,7 @@ void ReorgNode::Impl::step_down() {
   final_goals.clear();
   final_goal_set.clear();
   acked.clear();
+  objects_writer.reset();
   acks_writer.reset();
   assignments_writer.reset();
   goals_writer.reset();
@@ -595,6 +610,48 @@ Result<void> ReorgNode::Impl::publish_assignments() {
   return {};
 }
 
+// The team's object table (the organization's `objects:`) on cadre/objects, one report per
+// object as the table has it: its refined position, its last reporter, and whether a live goal
+// still works on it (suspicious) or none does any more (unknown to the service: the goals'
+// outcome says what it was). Written when the table or the goals changed, and only what differs.
+Result<void> ReorgNode::Impl::publish_objects(bool goals_changed) {
+  const ObjectTable& table = state().objects();
+  if (!objects_writer || !table.policy() || table.objects().empty()) return {};
+  if (!goals_changed && table.objects().size() == objects_seen && table.merged() == objects_merged_seen) return {};
+  objects_seen = table.objects().size();
+  objects_merged_seen = table.merged();
+  // The objects that a live goal carries.
+  std::set<std::string, std::less<>> worked_on;
+  const std::string& id_param = table.policy()->id_param;
+  for (const auto& [id, g] : state().control().goals().instances()) {
+    if (is_final(g.state)) continue;
+    auto it = g.params.find(id_param);
+    if (it == g.params.end()) continue;
+    if (const auto* name = std::get_if<std::string>(&it->second)) worked_on.insert(*name);
+  }
+  for (const auto& [n, o] : table.objects()) {
+    wire::ObjectReportMessage m;
+    m.object = wire::ObjectId{o.id};
+    m.position = o.position;
+    m.classification = worked_on.contains(o.id) ? wire::ObjectClass::kSuspicious : wire::ObjectClass::kUnknown;
+    m.confidence = 0.0;
+    const std::string_view reporter = o.last_reporter;
+    m.reported_by = AgentId{std::string{reporter.starts_with("bridge/") ? reporter.substr(7) : reporter}};
+    auto it = published_objects.find(o.id);
+    if (it != published_objects.end() && it->second == m) continue;
+    auto w = wire::to_wire(m);
+    if (auto ok = objects_writer->write(*w); !ok) return ok;
+    published_objects.insert_or_assign(o.id, std::move(m));
+  }
+  if (published_objects.size() > 2 * ObjectTable::kMaxObjects) {
+    std::erase_if(published_objects, [&](const auto& e) {
+      return std::none_of(table.objects().begin(), table.objects().end(),
+                          [&](const auto& t) { return t.second.id == e.first; });
+    });
+  }
+  return {};
+}
+
 // What a step produced: archived goals (every replica); acks, goals and assignments (the leader).
 Result<void> ReorgNode::Impl::publish(raft::ReplicaOutput& out) {
   for (const std::string& line : out.log) log(line);
@@ -624,10 +681,12 @@ Result<void> ReorgNode::Impl::publish(raft::ReplicaOutput& out) {
   if (out.publish_all) {
     log(fmt::format("leader of term {}: publishing {} goals and {} assignments", led_term,
                     state().control().goals().instances().size(), state().control().assignments().size()));
-    return publish_all();
+    if (auto ok = publish_all(); !ok) return ok;
+    return publish_objects(true);
   }
   if (auto ok = publish_goals(out.goals_changed); !ok) return ok;
-  return out.assignments_changed ? publish_assignments() : Result<void>{};
+  if (auto ok = out.assignments_changed ? publish_assignments() : Result<void>{}; !ok) return ok;
+  return publish_objects(!out.goals_changed.empty());
 }
 
 void ReorgNode::Impl::check_digests() {
@@ -829,6 +888,7 @@ void ReorgNode::shutdown() {
   n.replicas_liveness.reset();
   n.status_writer.reset();
   n.acks_writer.reset();
+  n.objects_writer.reset();
   n.assignments_writer.reset();
   n.goals_writer.reset();
   n.raft_writer.reset();
@@ -842,6 +902,7 @@ void ReorgNode::shutdown() {
   n.acks_topic.reset();
   n.assignments_topic.reset();
   n.goals_topic.reset();
+  n.objects_topic.reset();
   n.commands_topic.reset();
   n.events_topic.reset();
   n.agents_topic.reset();
