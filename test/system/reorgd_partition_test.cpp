@@ -40,6 +40,61 @@ class PartitionTest : public ThreeReplicaTest {
     net_.reset();
   }
   std::unique_ptr<NetLab> net_;
+
+  // The old-journal tests' start: a watch in each member, the three replicas and a leader; f, a
+  // follower, and the laptop in the third member (neither f's nor the leader's); five patrols;
+  // then a copy of f's journal and the cluster moved to a higher term
+  // (old_journal_then_higher_term). Nothing (the failure reported) when a step did not happen.
+  struct OldJournalScene {
+    std::vector<Child*> watches;
+    int fm = 0;  // f's member
+    std::string f;
+    Child* laptop = nullptr;
+    Child* watch = nullptr;  // the laptop's member's
+    std::uint64_t divide = 0;
+    int sent = 0;
+    OldJournal old;
+  };
+  std::optional<OldJournalScene> old_journal_scene() {
+    OldJournalScene sc;
+    for (int m = 0; m < 3; ++m) sc.watches.push_back(&start_watch(m));
+    for (const auto& id : kReplicaIds) start_replica(id);
+    for (const auto& c : children_) {
+      if (!c->started()) {
+        ADD_FAILURE() << c->name() << " did not start";
+        return std::nullopt;
+      }
+    }
+    const auto first = wait_leader(*sc.watches[0], kReplicaIds, 60s);
+    if (!first) {
+      ADD_FAILURE() << "no leader";
+      return std::nullopt;
+    }
+    const int lead = member_of(first->replica);
+    sc.fm = (lead + 1) % 3;
+    const int other = (lead + 2) % 3;
+    sc.f = kReplicaIds[static_cast<std::size_t>(sc.fm)];
+    sc.laptop = &start_laptop(other);
+    sc.watch = sc.watches[static_cast<std::size_t>(other)];
+    sc.divide = monitor(*sc.laptop);
+    if (sc.divide == 0) {
+      ADD_FAILURE() << "monitor made no DivideArea goal";
+      return std::nullopt;
+    }
+    if (!scene_patrols(sc, 5)) {
+      ADD_FAILURE() << "the first patrols were not acknowledged";
+      return std::nullopt;
+    }
+    auto old = old_journal_then_higher_term(sc.f, *first, *sc.watch, [&](int k) { return scene_patrols(sc, k); });
+    if (!old) return std::nullopt;
+    sc.old = std::move(*old);
+    return sc;
+  }
+  // k more patrol events from the scene's laptop, and all of them acknowledged (bounded).
+  bool scene_patrols(OldJournalScene& sc, int k) {
+    for (int i = 0; i < k; ++i) patrol(*sc.laptop, sc.divide, ++sc.sent);
+    return wait_for([&] { return sc.laptop->highest_acked() == 1u + static_cast<std::uint64_t>(sc.sent); }, 30s);
+  }
 };
 
 TEST_F(PartitionTest, CutOffLeaderAcknowledgesNothingStepsDownAndFollowsTheNewTermWhenHealed) {
@@ -142,31 +197,17 @@ TEST_F(PartitionTest, CutOffLeaderAcknowledgesNothingStepsDownAndFollowsTheNewTe
 
 TEST_F(PartitionTest, OldJournalAndDownLinkFollowerDoesNotTakeOverWhenItsLinkComesBack) {
   if (std::string why = make_network(); !why.empty()) GTEST_SKIP() << why;
-  std::vector<Child*> watches;
-  for (int m = 0; m < 3; ++m) watches.push_back(&start_watch(m));
-  for (const auto& id : kReplicaIds) start_replica(id);
-  for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
-  const auto first = wait_leader(*watches[0], kReplicaIds, 60s);
-  ASSERT_TRUE(first);
-  // f: a follower; the laptop runs in the third member (neither f's nor, later, cut off).
-  const int lead = member_of(first->replica);
-  const int fm = (lead + 1) % 3;
-  const int other = (lead + 2) % 3;
-  const std::string f = kReplicaIds[static_cast<std::size_t>(fm)];
-  Child& laptop = start_laptop(other);
-  Child& watch = *watches[static_cast<std::size_t>(other)];
-  const std::uint64_t divide = monitor(laptop);
-  ASSERT_NE(divide, 0u);
-  int sent = 0;
-  auto patrols = [&](int k) {
-    for (int i = 0; i < k; ++i) patrol(laptop, divide, ++sent);
-    return wait_for([&] { return laptop.highest_acked() == 1u + static_cast<std::uint64_t>(sent); }, 30s);
-  };
-  ASSERT_TRUE(patrols(5));
-  const auto old = old_journal_then_higher_term(f, *first, watch, patrols);
-  ASSERT_TRUE(old);
-  const std::string& old_copy = old->path;
-  const std::optional<Status> second = old->leader;
+  auto scene = old_journal_scene();
+  ASSERT_TRUE(scene);
+  OldJournalScene& sc = *scene;
+  std::vector<Child*>& watches = sc.watches;
+  const int fm = sc.fm;
+  const std::string& f = sc.f;
+  Child& watch = *sc.watch;
+  auto patrols = [&](int k) { return scene_patrols(sc, k); };
+  const OldJournal& old = sc.old;
+  const std::string& old_copy = old.path;
+  const Status& second = old.leader;
 
   // f on its old journal, its link down for 5 s (its election timer fires over and over).
   stop_replica(f, SIGKILL);
@@ -200,8 +241,8 @@ TEST_F(PartitionTest, OldJournalAndDownLinkFollowerDoesNotTakeOverWhenItsLinkCom
     EXPECT_FALSE(s.primary) << f << " led term " << s.term << " while cut off";
   }
   ASSERT_TRUE(alone_term) << "no status of " << f << " while it was cut off";
-  EXPECT_EQ(*alone_term, old->term) << f << " alone did not stay in its journal's term";
-  EXPECT_LT(old->term, second->term) << "the old copy of " << f << "'s journal was not older";
+  EXPECT_EQ(*alone_term, old.term) << f << " alone did not stay in its journal's term";
+  EXPECT_LT(old.term, second.term) << "the old copy of " << f << "'s journal was not older";
   // Back, it does not lead before it has caught up.
   for (const Status& s : statuses(watch_f, heal_f)) {
     if (s.replica != f) continue;
@@ -218,32 +259,22 @@ TEST_F(PartitionTest, OldJournalAndDownLinkFollowerDoesNotTakeOverWhenItsLinkCom
 TEST_F(PartitionTest, OldJournalAndSlowLinkFollowerDoesNotTakeOverAndTermsGoForward) {
   if (std::string why = make_network(); !why.empty()) GTEST_SKIP() << why;
   if (!net_->slow(0, 1000, 100) || !net_->unslow(0)) GTEST_SKIP() << "tc (iproute2) or the tbf qdisc is missing";
-  std::vector<Child*> watches;
-  for (int m = 0; m < 3; ++m) watches.push_back(&start_watch(m));
-  for (const auto& id : kReplicaIds) start_replica(id);
-  for (const auto& c : children_) ASSERT_TRUE(c->started()) << c->name();
-  const auto first = wait_leader(*watches[0], kReplicaIds, 60s);
-  ASSERT_TRUE(first);
-  const int lead = member_of(first->replica);
-  const int fm = (lead + 1) % 3;
-  const int other = (lead + 2) % 3;
-  const std::string f = kReplicaIds[static_cast<std::size_t>(fm)];
-  Child& laptop = start_laptop(other);
-  Child& watch = *watches[static_cast<std::size_t>(other)];
-  const std::uint64_t divide = monitor(laptop);
-  ASSERT_NE(divide, 0u);
-  int sent = 0;
-  auto patrols = [&](int k) {
-    for (int i = 0; i < k; ++i) patrol(laptop, divide, ++sent);
-    return wait_for([&] { return laptop.highest_acked() == 1u + static_cast<std::uint64_t>(sent); }, 30s);
-  };
-  ASSERT_TRUE(patrols(5));
-  const auto old = old_journal_then_higher_term(f, *first, watch, patrols);
-  ASSERT_TRUE(old);
+  auto scene = old_journal_scene();
+  ASSERT_TRUE(scene);
+  OldJournalScene& sc = *scene;
+  std::vector<Child*>& watches = sc.watches;
+  const int fm = sc.fm;
+  const std::string& f = sc.f;
+  Child& laptop = *sc.laptop;
+  Child& watch = *sc.watch;
+  const std::uint64_t divide = sc.divide;
+  int& sent = sc.sent;
+  auto patrols = [&](int k) { return scene_patrols(sc, k); };
+  const OldJournal& old = sc.old;
 
   // f on its old journal behind a slow link, for 8 s of events (one every 200 ms).
   stop_replica(f, SIGKILL);
-  copy_journal(old->path, journal_of(f));
+  copy_journal(old.path, journal_of(f));
   ASSERT_TRUE(net_->slow(fm, 16, 300));
   Child& watch_f = *watches[static_cast<std::size_t>(fm)];
   const std::size_t mark_f = watch_f.lines().size();
@@ -281,7 +312,7 @@ TEST_F(PartitionTest, OldJournalAndSlowLinkFollowerDoesNotTakeOverAndTermsGoForw
     EXPECT_FALSE(s.primary) << f << " leads term " << s.term << " on its old journal, at log index " << s.applied;
   }
   EXPECT_TRUE(seen) << "no status of " << f << " after its restart";
-  EXPECT_LT(old->term, old->leader.term) << "the old copy of " << f << "'s journal was not older";
+  EXPECT_LT(old.term, old.leader.term) << "the old copy of " << f << "'s journal was not older";
   for (Child* w : watches) {
     EXPECT_EQ(terms_go_forward(*w), "") << w->name();
     EXPECT_EQ(acks_never_go_back(*w), "") << w->name();
