@@ -12,7 +12,8 @@
 // geometric, weighted); 3-6 agent types with possesses in {0, 0.3, 0.4, .., 1.0}, 40 % of the
 // agents with 1-2 capabilities overridden from the same set; one role per agent, at most 2 goals
 // per agent, stability and least_workload on; a first assignment (kFull, nothing current) at
-// 14 agents x 30 goals and 30 x 100. Times are of the solver call only, on one thread.
+// 14 agents x 30 goals and 30 x 100; and, for the branch and bound, the full reorganization after
+// the first answer's first agent is lost (lost-full), and the partial one (lost-part). Times are of the solver call only.
 // Single-threaded; deterministic for a seed.
 #include <algorithm>
 #include <chrono>
@@ -180,6 +181,21 @@ Run run(ReorgProblem problem, OneRoleMethod method, std::int64_t limit) {
   return out;
 }
 
+// The reorganization after a loss: the first answer becomes the current assignment set, its
+// first agent is lost, and the rest is reorganized in `mode` (kFull: stability keeps what it can,
+// the current roles warm-start the search; kPartial, cadre's default on_change: only the lost
+// agent's goals are placed again).
+Run run_after_loss(const ReorgProblem& problem, std::int64_t limit, ReorgMode mode) {
+  const auto first = reorganize(problem);
+  if (!first || first->assignments.empty()) return Run{};
+  ReorgProblem next = problem;
+  next.current = first->assignments;
+  const AgentId lost = first->assignments.front().agent;
+  std::erase_if(next.agents, [&](const Agent& a) { return a.id == lost; });
+  next.mode = mode;
+  return run(std::move(next), OneRoleMethod::kBranchAndBound, limit);
+}
+
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -189,7 +205,7 @@ double percentile(std::vector<double> v, double q) {
 
 void print_row(const std::string& size, const std::string& solver, const std::vector<double>& ms, int n, int zero_gap,
                const std::string& extra) {
-  fmt::print("{:<9} {:<7} {:>5} {:>9.3f} {:>9.3f} {:>9.3f} {:>10.3f} {:>8}  {}\n", size, solver, n,
+  fmt::print("{:<9} {:<8} {:>5} {:>9.3f} {:>9.3f} {:>9.3f} {:>10.3f} {:>8}  {}\n", size, solver, n,
              percentile(ms, 0.5), percentile(ms, 0.9), percentile(ms, 0.99),
              ms.empty() ? 0.0 : *std::max_element(ms.begin(), ms.end()), fmt::format("{}/{}", zero_gap, n), extra);
 }
@@ -205,6 +221,8 @@ int bench_size(const Options& o, int agents, int goals, int count) {
   }
   std::vector<Run> bnb;
   std::vector<Run> glpk;
+  std::vector<Run> warm;
+  std::vector<Run> partial;
   for (int i = 0; i < count; ++i) {
     const std::uint64_t seed = o.seed * std::uint64_t{1'000'003} + static_cast<std::uint64_t>(agents) * 1000U +
                                static_cast<std::uint64_t>(i);
@@ -213,6 +231,8 @@ int bench_size(const Options& o, int agents, int goals, int count) {
     gen.build(in, agents, goals);
     in.problem.org = &in.org;
     bnb.push_back(run(in.problem, OneRoleMethod::kBranchAndBound, o.work_limit));
+    warm.push_back(run_after_loss(in.problem, o.work_limit, ReorgMode::kFull));
+    partial.push_back(run_after_loss(in.problem, o.work_limit, ReorgMode::kPartial));
     if (i < o.glpk) glpk.push_back(run(in.problem, OneRoleMethod::kGlpk, o.glpk_nodes));
     file << to_json(in, i).dump() << '\n';
   }
@@ -259,6 +279,25 @@ int bench_size(const Options& o, int agents, int goals, int count) {
             fmt::format("work p50 {:.0f} p99 {:.0f} max {:.0f}; largest gap {}; failed {}", percentile(work, 0.5),
                         percentile(work, 0.99), work.empty() ? 0.0 : *std::max_element(work.begin(), work.end()),
                         format_score(worst_gap), failed));
+  // bnb after a loss, full and partial
+  for (const auto* runs : {&warm, &partial}) {
+    ms.clear();
+    work.clear();
+    zero = 0;
+    int n = 0;
+    for (const Run& r : *runs) {
+      if (!r.ok) continue;
+      ++n;
+      ms.push_back(r.ms);
+      work.push_back(static_cast<double>(r.work));
+      zero += r.gap == 0 ? 1 : 0;
+    }
+    const bool full = runs == &warm;
+    print_row(size, full ? "lost-full" : "lost-part", ms, n, zero,
+              fmt::format("{} after one agent lost; work p50 {:.0f} p99 {:.0f} max {:.0f}", full ? "full, warm" : "partial",
+                          percentile(work, 0.5), percentile(work, 0.99),
+                          work.empty() ? 0.0 : *std::max_element(work.begin(), work.end())));
+  }
   // glpk
   ms.clear();
   int glpk_done = 0;
@@ -324,7 +363,7 @@ int main(int argc, char** argv) {
   if (std::system(fmt::format("mkdir -p '{}'", o.dir).c_str()) != 0) return 2;
   fmt::print("one-role reorganization, first assignment (kFull), k = 2; times in ms of the solver call\n");
   fmt::print("bnb work limit {} flow solves; GLPK node limit {}; HiGHS mip_rel_gap 0\n", o.work_limit, o.glpk_nodes);
-  fmt::print("{:<9} {:<7} {:>5} {:>9} {:>9} {:>9} {:>10} {:>8}\n", "size", "solver", "n", "p50", "p90", "p99", "max",
+  fmt::print("{:<9} {:<8} {:>5} {:>9} {:>9} {:>9} {:>10} {:>8}\n", "size", "solver", "n", "p50", "p90", "p99", "max",
              "gap 0");
   if (int rc = bench_size(o, 14, 30, o.small); rc != 0) return rc;
   return bench_size(o, 30, 100, o.large);

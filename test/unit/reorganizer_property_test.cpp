@@ -42,7 +42,9 @@ class Generator {
 
   // The organization and the policies; the problem's org pointer is set by the caller (the
   // Instance is moved).
-  void build(Instance& in, int max_goals) {
+  // `twins`: most agents copy an earlier agent's possesses (equal agents: the one-role search's
+  // symmetry rule), and one role per agent is on more often.
+  void build(Instance& in, int max_goals, bool twins = false) {
     Organization& org = in.org;
     const int roles = uniform(1, 3);
     const int agents = uniform(1, 6);
@@ -72,6 +74,7 @@ class Generator {
       agent.id = AgentId{"a" + std::to_string(a)};
       agent.types.emplace_back(coin() ? "T0" : "T1");
       for (int c = 0; c < 4; ++c) agent.possesses[CapabilityId{"c" + std::to_string(c)}] = level();
+      if (twins && a > 0 && coin(0.7)) agent.possesses = p.agents[static_cast<std::size_t>(uniform(0, a - 1))].possesses;
       p.agents.push_back(std::move(agent));
     }
     for (int g = 0; g < goals; ++g) {
@@ -95,7 +98,7 @@ class Generator {
     AssignmentPolicies& ap = org.policies.assignment;
     const int k = uniform(0, 3);
     if (k > 0) ap.max_goals_per_agent = k;
-    ap.one_role_per_agent = coin(0.4);
+    ap.one_role_per_agent = coin(twins ? 0.8 : 0.4);
     if (coin(0.3)) {
       RoleRestriction rr;
       rr.role = RoleId{"r" + std::to_string(uniform(0, roles - 1))};
@@ -175,6 +178,23 @@ bool check_instance(Instance& in, std::uint64_t seed) {
   EXPECT_THAT(check_policies(problem, *reference), IsEmpty());
   EXPECT_EQ(result->gap, 0);
   if (in.org.policies.assignment.one_role_per_agent) {
+    // The search alone, without the dives' incumbents: its branching, domination and symmetry
+    // rules must not lose the optimum.
+    ReorgProblem bare = problem;
+    bare.one_role_dives = false;
+    const auto searched = reorganize(bare);
+    EXPECT_TRUE(searched.has_value()) << (searched ? "" : searched.error().message);
+    if (searched) {
+      EXPECT_EQ(searched->oaf, reference->oaf) << "search without dives";
+      if (pol.stability) {
+        EXPECT_EQ(searched->moved, reference->moved) << "search without dives";
+      }
+      if (pol.least_workload) {
+        EXPECT_EQ(searched->workload, reference->workload) << "search without dives";
+      }
+      EXPECT_EQ(searched->gap, 0);
+      EXPECT_THAT(check_policies(problem, *searched), IsEmpty());
+    }
     // The former GLPK path, still available for comparison, agrees on every criterion.
     ReorgProblem glpk = problem;
     glpk.one_role_method = OneRoleMethod::kGlpk;
@@ -237,6 +257,19 @@ TEST(ReorganizerProperty, OneRoleSearchStoppedByItsWorkLimitReportsAProvenGap) {
   }
   EXPECT_EQ(checked, 600);
   EXPECT_GT(short_of_optimum, 0) << "no limit ever cut the search short: the test checks nothing";
+}
+
+TEST(ReorganizerProperty, MatchesExhaustiveSearchWithEqualAgents) {
+  int checked = 0;
+  for (std::uint64_t seed = 1; checked < 1500; ++seed) {
+    ASSERT_LT(seed, 30'000U) << "too many instances were too large for the reference";
+    Generator gen(seed + 7'000'000);
+    Instance in;
+    gen.build(in, 8, /*twins=*/true);
+    if (check_instance(in, seed)) ++checked;
+    if (::testing::Test::HasFailure()) break;
+  }
+  EXPECT_EQ(checked, 1500);
 }
 
 TEST(ReorganizerProperty, MatchesExhaustiveSearchOnRandomInstances) {

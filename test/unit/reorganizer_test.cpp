@@ -328,6 +328,30 @@ TEST(Reorganizer, PartialDropsCurrentAssignmentsBeyondNewLimitInGoalOrder) {
   EXPECT_EQ(r.moved, 1);
 }
 
+// Two agents equal in everything but a's current goal (kept: a stays a Sentry, b patrols), with
+// and without the dives' incumbents, so that the search alone is checked too.
+TEST(Reorganizer, OneRoleKeepsTheCurrentRoleOfOneOfTwoEqualAgents) {
+  Organization org;
+  org.name = "test";
+  org.roles.push_back(make_role(kPatroller, {"move"}, {{kPatrol, 1.0}}));        // index 0
+  org.roles.push_back(make_role(RoleId{"Sentry"}, {"sense"}, {{kInspect, 1.0}}));  // index 1
+  org.policies.assignment.one_role_per_agent = true;
+  org.policies.assignment.max_goals_per_agent = 2;
+  for (const bool dives : {true, false}) {
+    SCOPED_TRACE(dives ? "with dives" : "search alone");
+    ReorgProblem problem = make_problem(
+        org, {make_agent("a", {{"move", 1.0}, {"sense", 1.0}}), make_agent("b", {{"move", 1.0}, {"sense", 1.0}})},
+        {make_goal(1, kInspect), make_goal(2, kPatrol), make_goal(3, kPatrol)},
+        {make_assignment("a", RoleId{"Sentry"}, 1)});
+    problem.one_role_dives = dives;
+    const ReorgResult r = solve(problem);
+    EXPECT_EQ(r.oaf, 3'000'000);
+    EXPECT_EQ(r.moved, 0);
+    EXPECT_EQ(r.gap, 0);
+    EXPECT_EQ(agents_of(r), (std::vector<std::string>{"a", "b", "b"}));
+  }
+}
+
 TEST(Reorganizer, OneRolePerAgentUsesBranchAndBoundAndOneRolePerAgent) {
   Organization org = two_role_org();
   org.policies.assignment.one_role_per_agent = true;

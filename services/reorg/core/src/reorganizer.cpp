@@ -264,7 +264,8 @@ Result<ReorgResult> reorganize(const ReorgProblem& problem) {
   const detail::Prepared& p = *prepared;
   if (p.one_role()) {
     const bool glpk = problem.one_role_method == OneRoleMethod::kGlpk;
-    auto answer = glpk ? detail::solve_mip(p, problem.work_limit) : detail::solve_bnb(p, problem.work_limit);
+    auto answer = glpk ? detail::solve_mip(p, problem.work_limit)
+                       : detail::solve_bnb(p, problem.work_limit, problem.one_role_dives);
     if (!answer) return std::unexpected(answer.error());
     ReorgResult out = p.to_result(answer->picks, glpk ? "mip" : "bnb");
     out.gap = answer->gap;

@@ -14,9 +14,10 @@
 // Branching: an agent the relaxation splits over roles (the one with most goals; then lowest
 // index), replaced by the first undecided agent of its equivalence class; the children give it
 // each role it could use for some goal, the split agent's main role first. Agents are
-// equivalent when they have the same potential for every (role, class), and none of them has
-// current, fixed or pinned goals (then any solution can be permuted among them without changing
-// its value); members are decided in index order and take roles in non-decreasing index order.
+// equivalent when they have the same potential for every (role, class), the same fixed load and
+// role, the same number of other current goals per (class, role), and no pin names them (then
+// any solution can be permuted among them without changing its value: goals of a class are
+// interchangeable); members are decided in index order and take roles in non-decreasing order.
 //
 // Incumbents before the search: dives (fix every split agent to its main role, solve again,
 // until no agent is split) from the root relaxation and from the current assignment's roles.
@@ -57,7 +58,8 @@ struct Node {
 
 class BranchAndBound {
  public:
-  BranchAndBound(const Prepared& p, std::int64_t limit) : p_(p), limit_(std::max<std::int64_t>(1, limit)) {}
+  BranchAndBound(const Prepared& p, std::int64_t limit, bool dives)
+      : p_(p), limit_(std::max<std::int64_t>(1, limit)), dives_(dives) {}
 
   Result<OneRoleAnswer> run() {
     const int agents = p_.agent_count();
@@ -77,7 +79,9 @@ class BranchAndBound {
     if (first->split == kNone) return answer(std::move(first->picks), 0);
 
     // Incumbents: a dive from the root, and one from the current roles (warm start).
-    if (auto ok = dive(root, *first); !ok) return std::unexpected(ok.error());
+    if (dives_) {
+      if (auto ok = dive(root, *first); !ok) return std::unexpected(ok.error());
+    }
     std::vector<int> warm = root;
     bool any_current = false;
     for (int g = 0; g < p_.goal_count(); ++g) {
@@ -91,7 +95,7 @@ class BranchAndBound {
       warm[static_cast<std::size_t>(a)] = r;
       any_current = true;
     }
-    if (any_current && work_ < limit_) {
+    if (dives_ && any_current && work_ < limit_) {
       auto w = eval(warm);
       if (!w) return std::unexpected(w.error());
       if (auto ok = dive(warm, *w); !ok) return std::unexpected(ok.error());
@@ -116,12 +120,15 @@ class BranchAndBound {
       }
       push_children(stack, node.filter, *e);
     }
+    if (!have_incumbent_) {  // without dives, stopped before any leaf: the root dive's answer
+      if (auto ok = dive(root, *first); !ok) return std::unexpected(ok.error());
+    }
     Score gap = 0;
     for (const Node& n : stack) {
       if (have_incumbent_ && !(incumbent_ < n.bound)) continue;
       gap = std::max(gap, n.bound.oaf - incumbent_.oaf);
     }
-    CADRE_EXPECTS(have_incumbent_);  // the root dive always ends with a feasible set
+    CADRE_EXPECTS(have_incumbent_);  // a dive always ends with a feasible set
     return answer(std::move(best_), gap);
   }
 
@@ -202,13 +209,22 @@ class BranchAndBound {
     sym_first_.resize(static_cast<std::size_t>(agents));
     for (int a = 0; a < agents; ++a) sym_first_[static_cast<std::size_t>(a)] = a;
     if (!p_.class_only()) return;
+    // Pins name one agent: a pin target is like no other.
     std::vector<char> plain(static_cast<std::size_t>(agents), 1);
-    for (int a = 0; a < agents; ++a) {
-      if (p_.fixed_load(a) != 0 || p_.fixed_role(a) != kNone) plain[static_cast<std::size_t>(a)] = 0;
-    }
     for (int g = 0; g < p_.goal_count(); ++g) {
-      if (p_.cur_agent(g) != kNone) plain[static_cast<std::size_t>(p_.cur_agent(g))] = 0;
       if (p_.goal_pin(g) >= 0) plain[static_cast<std::size_t>(p_.goal_pin(g))] = 0;
+    }
+    // What an agent currently has, beyond its potentials: its fixed load and role, and its
+    // other current goals counted per (class, role). Agents equal in all of it can swap whole
+    // solutions without changing oaf, kept or workload (goals of a class are interchangeable).
+    const auto cells = static_cast<std::size_t>(p_.class_count()) * static_cast<std::size_t>(p_.role_count());
+    std::vector<Score> current(static_cast<std::size_t>(agents) * cells, 0);
+    for (int g = 0; g < p_.goal_count(); ++g) {
+      const int a = p_.cur_agent(g);
+      if (a == kNone || p_.fixed(g)) continue;
+      const auto cell = static_cast<std::size_t>(p_.goal_class(g)) * static_cast<std::size_t>(p_.role_count()) +
+                        static_cast<std::size_t>(p_.cur_role(g));
+      ++current[static_cast<std::size_t>(a) * cells + cell];
     }
     // A sample goal per class (any goal of it; potentials are class-only).
     std::vector<int> sample(static_cast<std::size_t>(p_.class_count()), kNone);
@@ -223,6 +239,10 @@ class BranchAndBound {
       for (int c = 0; c < p_.class_count(); ++c) {
         for (const int r : p_.class_roles(c)) sig.push_back(p_.potential(a, r, sample[static_cast<std::size_t>(c)]));
       }
+      sig.push_back(p_.fixed_load(a));
+      sig.push_back(p_.fixed_role(a));
+      const auto from = current.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(a) * cells);
+      sig.insert(sig.end(), from, from + static_cast<std::ptrdiff_t>(cells));
       const auto [it, inserted] = last_of.emplace(std::move(sig), a);
       if (!inserted) {
         sym_prev_[static_cast<std::size_t>(a)] = it->second;
@@ -370,6 +390,7 @@ class BranchAndBound {
 
   const Prepared& p_;
   std::int64_t limit_;
+  bool dives_;
   std::int64_t work_ = 0;
   std::vector<std::vector<int>> roles_;
   std::vector<int> sym_prev_;
@@ -381,8 +402,8 @@ class BranchAndBound {
 
 }  // namespace
 
-Result<OneRoleAnswer> solve_bnb(const Prepared& p, std::int64_t work_limit) {
-  BranchAndBound solver(p, work_limit);
+Result<OneRoleAnswer> solve_bnb(const Prepared& p, std::int64_t work_limit, bool dives) {
+  BranchAndBound solver(p, work_limit, dives);
   return solver.run();
 }
 

@@ -150,7 +150,7 @@ struct OneRoleAnswer {
   Score gap = 0;
   std::int64_t work = 0;
 };
-[[nodiscard]] Result<OneRoleAnswer> solve_bnb(const Prepared& p, std::int64_t work_limit);
+[[nodiscard]] Result<OneRoleAnswer> solve_bnb(const Prepared& p, std::int64_t work_limit, bool dives = true);
 [[nodiscard]] Result<OneRoleAnswer> solve_mip(const Prepared& p, std::int64_t work_limit);
 [[nodiscard]] Result<std::vector<Pick>> solve_exhaustive(const Prepared& p);
 

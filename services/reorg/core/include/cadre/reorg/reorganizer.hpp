@@ -51,7 +51,7 @@
 // other agents free to use any role per goal (a relaxation: lexicographically at least as good
 // as every completion on oaf, kept and workload). A relaxation that already gives every agent
 // one role is the node's optimum. Branching: the first-undecided agent of the equivalence class
-// (equal potentials for every role and class, no current, fixed or pinned goals) of an agent
+// (equal potentials for every role and class, equal current goals per class and role, no pin) of an agent
 // the relaxation gives two roles; equal agents take roles in non-decreasing order (symmetry
 // broken). Incumbents: dives that fix each split agent to its main role, from the relaxation
 // and from the current assignment (warm start). The answer is the flow restricted to the
@@ -122,6 +122,9 @@ struct ReorgProblem {
   PotentialFunction potential{};      // empty fn: Organization::potential
   OneRoleMethod one_role_method = OneRoleMethod::kBranchAndBound;
   std::int64_t work_limit = kDefaultOneRoleWorkLimit;  // one_role_per_agent only; at least 1
+  // kBranchAndBound: false leaves out the dives that give the first incumbent, so the search
+  // alone must find the answer (tests check its branching and symmetry rules this way).
+  bool one_role_dives = true;
 };
 
 struct ReorgResult {
