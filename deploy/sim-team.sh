@@ -1,24 +1,54 @@
 #!/usr/bin/env bash
-# The IED team in simulation, live: cadre-sim (config/worlds/ied-lab.yaml), three cadre-reorgd
-# replicas, one cadre-bridge per robot and a stand-in for the operator's laptop, all on the
-# loopback DDS config. The operator asks to monitor the area; the team divides it, patrols,
-# identifies what the cameras find and carries IEDs to the safe zone. Part-way through a
-# patroller is killed (kill -9) and then the leader replica (the Raft leader; the other two elect a
-# new one): the team reorganizes each time.
+# The IED team in simulation, live: cadre-sim (a world of config/worlds/, default ied-lab), three
+# cadre-reorgd replicas, one cadre-bridge per robot of the world and a stand-in for the operator's
+# laptop, all on the loopback DDS config. Every bridge plans on the world's own map (--map). The
+# operator asks to monitor the world's area; the team divides it, patrols, identifies what the
+# cameras find and carries IEDs to the safe zone. Part-way through a patroller is killed (kill -9)
+# and then the leader replica (the Raft leader; the other two elect a new one): the team
+# reorganizes each time.
 # Prints one line per thing that happens; ends when an IED is in the safe zone or after SECONDS.
-# Usage: deploy/sim-team.sh [SECONDS] (default 300). Measured (load average 5, 20:53): the first IED
+# Usage: deploy/sim-team.sh [--world NAME|FILE] [SECONDS] (default ied-lab, 300 s); --help.
+# NAME is a world of config/worlds/ (ied-lab: 5 robots, sim11: Figure 7's 11 robots); its robots'
+# ids name their robot file (patroller-2 -> config/robots/patroller.yaml), their devices which
+# simulated devices the bridge gets. Measured on ied-lab (load average 5, 20:53): the first IED
 # found at 50-90 s, identified as an IED at 88 s, carried towards the safe zone from then on and
 # still on the way at 240 s: robots drive at 0.25-0.4 m/s across a 20 m area.
 # Needs a build (deploy/bootstrap.sh). Logs stay in $CADRE_SIM_DIR (default a new /tmp folder).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${CADRE_BUILD_DIR:-$here/build}
+usage() { sed -n '2,/^set -euo/p' "${BASH_SOURCE[0]}" | sed '$d' | sed 's/^# \{0,1\}//'; }
+world=ied-lab
+while [ $# -gt 0 ]; do
+  case $1 in
+    -h|--help) usage; exit 0 ;;
+    --world) [ $# -ge 2 ] || { echo "sim-team.sh: --world needs a name or a file" >&2; exit 2; }; world=$2; shift 2 ;;
+    --world=*) world=${1#--world=}; shift ;;
+    -*) echo "sim-team.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
+    *) break ;;
+  esac
+done
 seconds=${1:-300}
+case $world in
+  */*|*.yaml) world_file=$world ;;
+  *) world_file=$here/config/worlds/$world.yaml ;;
+esac
+[ -r "$world_file" ] || { echo "sim-team.sh: no world file $world_file" >&2; exit 2; }
+world_file=$(cd "$(dirname "$world_file")" && pwd)/$(basename "$world_file")
+world_name=$(sed -n 's/^world: *\([^ #]*\).*/\1/p' "$world_file")
+# The world's robots, one "ID X Y THETA_RAD DEVICES" line each (devices comma-separated), in the
+# world file's order (cadre-sim serves robot i on base port + i).
+robots=$(sed -n 's/^ *- *{ *id: *\([^ ,]*\), *start: *\[ *\([^],]*\), *\([^],]*\), *\([^]]*\)\], *devices: *\[\([^]]*\)\].*/\1 \2 \3 \4 \5/p' "$world_file" |
+  awk '{ d = ""; for (i = 5; i <= NF; i++) d = d $i; gsub(/ /, "", d); printf "%s %s %s %.6f %s\n", $1, $2, $3, $4 * 3.14159265358979 / 180, d }')
+[ -n "$robots" ] || { echo "sim-team.sh: $world_file lists no robots" >&2; exit 2; }
+# The monitored area: the world's area polygon as x,y;x,y;...
+area=$(sed -n 's/^area: *\[\(.*\)\] *$/\1/p' "$world_file" | tr -d ' []' | sed 's/,\([^,]*\),/,\1;/g')
+patrollers=$(awk '$1 ~ /^patroller-/ && $5 ~ /camera/ {print $1}' <<< "$robots")
 dir=${CADRE_SIM_DIR:-$(mktemp -d /tmp/cadre-sim-team.XXXXXX)}
 mkdir -p "$dir"
 export CYCLONEDDS_URI="file://$here/config/cyclonedds/loopback.xml"
 domain=$(( 100 + $$ % 100 ))
-port=$(( 30000 + $$ % 1000 * 8 ))
+port=$(( 30000 + $$ % 1000 * 16 ))   # robot i: port + i (at most 16 robots)
 org="$here/config/organizations/ied.yaml"
 pids=()
 # Also every other child (the `tail -F` of each follow pipeline outlives the rest of its pipeline).
@@ -36,10 +66,10 @@ follow() {
 mkfifo "$dir/sim.in" "$dir/laptop.in"
 sleep 100000 > "$dir/sim.in" & pids+=($!)
 sleep 100000 > "$dir/laptop.in" & pids+=($!)
-"$build/robot_bridge/sim/app/cadre-sim" --world "$here/config/worlds/ied-lab.yaml" --run-dir "$dir/sim" \
+"$build/robot_bridge/sim/app/cadre-sim" --world "$world_file" --run-dir "$dir/sim" \
   --base-port "$port" --status-ms 1000 < "$dir/sim.in" > "$dir/sim.out" 2> "$dir/sim.err" & pids+=($!)
 until grep -q '^ready' "$dir/sim.out" 2>/dev/null; do sleep 0.2; done
-say "cadre-sim: world ied-lab (20 x 20 m, 2 IEDs, 2 inert look-alikes), 5 robots; logs in $dir"
+say "cadre-sim: world $world_name ($(grep -c 'kind: ied' "$world_file") IEDs, $(grep -c 'kind: inert' "$world_file") inert look-alikes, $(grep -c . <<< "$robots") robots), each bridge on its map; logs in $dir"
 
 # Three replicas: one Raft cluster (r1, r2, r3), each with its own journal.
 declare -A replica_pid
@@ -64,35 +94,34 @@ leader() {
 
 declare -A bridge_pid
 i=0
-for r in patroller-1:patroller:1 patroller-2:patroller:2 patroller-3:patroller:3 identifier-1:identifier:4 defuser-1:defuser:5; do
-  IFS=: read -r id cfg x <<< "$r"
-  devices=()
-  case $cfg in
-    patroller) devices=(--camera "sim:$dir/sim/$id.camera") ;;
-    identifier) devices=(--camera none --can "sim:$dir/sim/$id.can") ;;
-    defuser) devices=(--can "sim:$dir/sim/$id.can") ;;
-  esac
+while read -r id x y theta devs; do
+  cfg=${id%-*}
+  [ -r "$here/config/robots/$cfg.yaml" ] || { echo "sim-team.sh: robot $id: no config/robots/$cfg.yaml" >&2; exit 2; }
+  devices=(--camera none --can none)
+  case ",$devs," in *,camera,*) devices[1]="sim:$dir/sim/$id.camera" ;; esac
+  case ",$devs," in *,trace_detector,*|*,gripper,*) devices[3]="sim:$dir/sim/$id.can" ;; esac
   "$build/robot_bridge/app/cadre-bridge" --robot "$here/config/robots/$cfg.yaml" --org "$org" --id "$id" \
-    --base "127.0.0.1:$(( port + i ))" --start-pose "$x,1,1.5708" --state-file "$dir/$id.outbox.json" \
-    --domain "$domain" "${devices[@]}" 2> "$dir/$id.err" & pids+=($!)
+    --map "$world_file" --base "127.0.0.1:$(( port + i ))" --start-pose "$x,$y,$theta" \
+    --state-file "$dir/$id.outbox.json" --domain "$domain" "${devices[@]}" 2> "$dir/$id.err" & pids+=($!)
   bridge_pid[$id]=$!
   disown $!
-  follow "$id" "$dir/$id.err" 'started goal|stopped goal|event [0-9]+|achieved|failed|cannot'
+  follow "$id" "$dir/$id.err" 'started goal|stopped goal|event [0-9]+|achieved|failed|cannot|camera: object'
   i=$(( i + 1 ))
-done
+done <<< "$robots"
 "$build/robot_bridge/test_agent/cadre-test-agent" --id laptop --types Laptop \
   --possesses Communication=1,UserInterface=1,HumanIdentificationDisplay=1 --domain "$domain" \
   --state-dir "$dir/state" < "$dir/laptop.in" > "$dir/laptop.out" 2> "$dir/laptop.err" & pids+=($!)
 
 until grep -q 'InteractWithUser' "$dir/laptop.out" 2>/dev/null; do sleep 0.2; done
 # The area divider counts the patrollers whose cameras work: wait (at most 20 s) until all do.
+want=$(grep -c . <<< "$patrollers" || true)
 for _ in $(seq 100); do
-  n=0; for p in 1 2 3; do grep -q 'SuspiciousObjectDetection=1.00' "$dir/patroller-$p.err" && n=$(( n + 1 )); done
-  (( n == 3 )) && break; sleep 0.2
+  n=0; for p in $patrollers; do grep -q 'SuspiciousObjectDetection=1.00' "$dir/$p.err" && n=$(( n + 1 )); done
+  (( n >= want )) && break; sleep 0.2
 done
 goal=$(awk '/InteractWithUser/ {print $2; exit}' "$dir/laptop.out")
-say "operator: monitor the area (0,0)-(20,20)"
-echo "event monitor $goal area=0,0;20,0;20,20;0,20" > "$dir/laptop.in"
+say "operator: monitor the area $area"
+echo "event monitor $goal area=$area" > "$dir/laptop.in"
 
 # The operator's console in batch mode shows the team's state now and then.
 console() {
