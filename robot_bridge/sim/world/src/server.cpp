@@ -330,7 +330,17 @@ int SimServer::run(int in_fd, std::FILE* out, const volatile std::sig_atomic_t& 
         if (next_status <= now) next_status = now + impl_->config.status_period;
       }
     }
-    const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(next_tick - clock()) + std::chrono::milliseconds{1};
+    // Wake for the next tick or, before it, for a base's SIP: SIPs keep a steady period instead of
+    // being quantised to the tick (the World is then stepped at that time, without a camera frame).
+    const TimePoint due = std::min(next_tick, impl_->world->next_base_due());
+    if (due < next_tick && clock() >= due) {
+      impl_->world->step(clock());
+      continue;
+    }
+    const auto left = due - clock();
+    auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(left);
+    if (wait < left) wait += std::chrono::milliseconds{1};   // round up: never wake before it
+    if (wait.count() < 0) wait = std::chrono::milliseconds{0};
     const short rev = impl_->poll_io(wait, input_open ? in_fd : -1);
     if (input_open && (rev & (POLLIN | POLLHUP | POLLERR)) != 0) {
       char buf[4096];

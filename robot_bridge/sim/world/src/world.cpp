@@ -287,7 +287,15 @@ void World::step(TimePoint now) {
 
 void World::attach_base(std::size_t robot, arcos::UniqueFd fd) {
   CADRE_EXPECTS(robot < robot_count() && impl_->robots[robot].base);
-  impl_->robots[robot].base->attach(std::move(fd));
+  impl_->robots[robot].base->attach(std::move(fd), p3at_emulator::LinkKind::kNetwork);
+}
+
+TimePoint World::next_base_due() const {
+  TimePoint due = TimePoint::max();
+  for (const auto& r : impl_->robots) {
+    if (r.base) due = std::min(due, r.base->next_due());
+  }
+  return due;
 }
 
 void World::attach_can(std::size_t robot, std::unique_ptr<can::FrameStream> stream) {

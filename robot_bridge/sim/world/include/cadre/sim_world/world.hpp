@@ -84,7 +84,11 @@ class World {
   [[nodiscard]] std::optional<std::size_t> find_robot(std::string_view id) const;
 
   // Seams: the links. attach_* replace a previous link (a reconnect).
+  // The base link is a network client, as on MobileSim (p3at_emulator::LinkKind::kNetwork): its
+  // EOF, a new link replacing it or its CLOSE end the session and stop the motors.
   void attach_base(std::size_t robot, arcos::UniqueFd fd);   // precondition: the robot has a base
+  // When step() must run next for the bases (the earliest SIP due); max() when none is open.
+  [[nodiscard]] TimePoint next_base_due() const;
   // The node end of the robot's payload bus; precondition: it has a trace detector or a gripper.
   void attach_can(std::size_t robot, std::unique_ptr<can::FrameStream> stream);
   void detach_can(std::size_t robot);
