@@ -38,14 +38,16 @@ void print_line(const std::string& line) {
 int main(int argc, char** argv) {
   cadre::test_agent::Config config;
   config.state_dir = cadre::bridge::kDefaultStateDir;
-  std::string possesses;
+  std::string possesses, pose = "0,0";
   CLI::App app{"cadre-test-agent: a stand-in robot for system tests. Announces an agent on cadre/agents,\n"
                "prints 'assigned GOALID ROLE CLASS' / 'withdrawn GOALID' (and 'epoch N', 'acked N',\n"
                "'rejected SEQ REASON') on stdout, and reads 'event CLASS GOALID key=value ...',\n"
-               "'achieved GOALID', 'failed GOALID' lines from stdin."};
+               "'achieved GOALID', 'failed GOALID', 'pose X Y [THETA]' lines from stdin."};
   app.add_option("--id", config.agent_id, "agent id")->required();
   app.add_option("--types", config.types, "agent types (comma-separated)")->required()->delimiter(',');
   app.add_option("--possesses", possesses, "capabilities: cap=value,... with values in [0, 1]");
+  app.add_option("--pose", pose, "the pose it announces, X,Y[,THETA] (metres, radians; stdin 'pose X Y' moves it)")
+      ->capture_default_str();
   app.add_option("--lease-ms", config.lease_ms, "liveliness lease (asserted every lease/5 from the main loop)")
       ->capture_default_str()->check(CLI::Range(std::int64_t{10}, std::int64_t{3600000}));
   app.add_option("--resend-ms", config.resend_ms, "resend an unacknowledged event after this long")
@@ -69,6 +71,14 @@ int main(int argc, char** argv) {
     return 2;
   }
   config.possesses = std::move(*caps);
+  auto at = cadre::test_agent::parse_pose(pose);
+  if (!at) {
+    fmt::print(stderr, "cadre-test-agent: {} (--pose)\n", at.error().message);
+    return 2;
+  }
+  config.x = (*at)[0];
+  config.y = (*at)[1];
+  config.theta = (*at)[2];
   if (auto ok = cadre::bridge::prepare_state_dir(config.state_dir); !ok) {
     fmt::print(stderr, "cadre-test-agent: {} (--state-dir)\n", ok.error().message);
     return 2;

@@ -13,3 +13,9 @@ if(TARGET cadre::console_dds)
     LABELS component
     TIMEOUT 60)
 endif()
+# cadre-test-agent's announced pose (TestAgent on real DDS).
+cadre_add_test(NAME test_agent_component_test
+  SRCS ${CMAKE_CURRENT_LIST_DIR}/test_agent_pose_test.cpp
+  DEPS cadre::test_agent cadre::reorg_dds cadre::dds cadre::idl cadre::testing
+  LABELS component
+  TIMEOUT 60)

@@ -1,8 +1,10 @@
 #include "cadre/test_agent/test_agent.hpp"
 
+#include <cerrno>
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <set>
 #include <sstream>
 #include <utility>
@@ -96,6 +98,24 @@ Result<std::map<std::string, double>> parse_possesses(const std::string& text) {
       return fail(ErrorCode::kInvalidInput, "possesses '{}': the value must be a number in [0, 1]", item);
     }
     out[item.substr(0, eq)] = *v;
+  }
+  return out;
+}
+
+Result<std::array<double, 3>> parse_pose(const std::string& text) {
+  std::array<double, 3> out{0.0, 0.0, 0.0};
+  const auto parts = split(text, ',');
+  if (parts.size() != 2 && parts.size() != 3) {
+    return fail(ErrorCode::kInvalidInput, "pose '{}': expected X,Y or X,Y,THETA", text);
+  }
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    char* end = nullptr;
+    errno = 0;
+    const double v = std::strtod(parts[i].c_str(), &end);
+    if (parts[i].empty() || end != parts[i].c_str() + parts[i].size() || errno != 0 || !std::isfinite(v)) {
+      return fail(ErrorCode::kInvalidInput, "pose '{}': '{}' is not a finite number", text, parts[i]);
+    }
+    out[i] = v;
   }
   return out;
 }
@@ -198,7 +218,9 @@ Result<std::unique_ptr<TestAgent>> TestAgent::create(const Config& config, Outpu
   const auto now = std::chrono::duration_cast<std::chrono::milliseconds>(
                        std::chrono::steady_clock::now().time_since_epoch())
                        .count();
-  if (auto ok = impl->link->set_state(config.possesses, {}, wire::agent_status::kReady, now); !ok) {
+  if (auto ok = impl->link->set_state(config.possesses, wire::Pose{config.x, config.y, config.theta},
+                                      wire::agent_status::kReady, now);
+      !ok) {
     return std::unexpected(ok.error());
   }
   return std::unique_ptr<TestAgent>{new TestAgent{std::move(impl)}};
@@ -232,7 +254,18 @@ Result<void> TestAgent::handle_line(const std::string& line, std::int64_t now_ms
     }
     return impl_->send(std::move(e), now_ms);
   }
-  return fail(ErrorCode::kInvalidInput, "unknown command '{}' (event, achieved, failed)", verb);
+  if (verb == "pose") {
+    if (words.size() != 3 && words.size() != 4) return fail(ErrorCode::kInvalidInput, "pose: expected 'pose X Y [THETA]'");
+    std::string text = words[1] + "," + words[2] + (words.size() == 4 ? "," + words[3] : std::string{});
+    auto p = parse_pose(text);
+    if (!p) return std::unexpected(p.error());
+    Config& c = impl_->config;
+    c.x = (*p)[0];
+    c.y = (*p)[1];
+    c.theta = (*p)[2];
+    return impl_->link->set_state(c.possesses, wire::Pose{c.x, c.y, c.theta}, wire::agent_status::kReady, now_ms);
+  }
+  return fail(ErrorCode::kInvalidInput, "unknown command '{}' (event, achieved, failed, pose)", verb);
 }
 
 Result<void> TestAgent::poll(std::int64_t now_ms) {

@@ -24,13 +24,15 @@
 // from an older term is withdrawn when a newer one is seen (never two epochs at once). Acks
 // count only for its source and its incarnation (cadre/bridge/sender.hpp).
 // Input lines (handle_line): `event CLASS GOALID key=value ...`, `achieved GOALID`,
-// `failed GOALID`. Values: `x,y;x,y;...` a polygon, `x,y` a point, true/false, an integer, a
+// `failed GOALID`, `pose X Y [THETA]` (the pose it announces from now on, metres and radians;
+// Config::pose at the start), so that the operator's map shows it where it is. Values: `x,y;x,y;...` a polygon, `x,y` a point, true/false, an integer, a
 // real, else a string (`s:...` forces a string). Events are sent by "bridge/<agent id>",
 // numbered 1, 2, 3, ... within its incarnation; a restarted agent with the same state dir keeps
 // its incarnation and numbering and resends what was not acknowledged.
 // Thread-safety: one thread.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -51,7 +53,11 @@ struct Config {
   std::int64_t resend_ms = 1000;
   std::uint32_t domain_id = 0;
   std::string state_dir;  // required; prepared (created, checked writable) by create()
+  double x = 0.0, y = 0.0, theta = 0.0;  // the announced pose
 };
+
+// "X,Y" or "X,Y,THETA" (finite numbers) -> {x, y, theta}.
+[[nodiscard]] Result<std::array<double, 3>> parse_pose(const std::string& text);
 
 // "cap=value,cap=value" -> map; values in [0, 1].
 [[nodiscard]] Result<std::map<std::string, double>> parse_possesses(const std::string& text);
