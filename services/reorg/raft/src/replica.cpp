@@ -241,7 +241,7 @@ void Replica::drain(ReplicaOutput& out) {
       if (!config_.unsafe_ack_before_commit) out.acks.push_back(std::move(ack));
     }
     out.goals_changed.insert(out.goals_changed.end(), a.report.goals.changed.begin(), a.report.goals.changed.end());
-    out.assignments_changed = out.assignments_changed || a.report.reorganized || !a.report.withdrawn.empty();
+    out.assignments_changed = out.assignments_changed || a.report.reorganized || a.report.assignments_changed();
   }
   if (led_term_ != 0) intake_.applied(state());
   if (restored || publish_all_pending_) out.publish_all = led_term_ != 0 && ready_;
