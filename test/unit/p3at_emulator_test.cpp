@@ -550,6 +550,53 @@ TEST(P3atEmulatorSafety, TheWatchdogStopsAMoveAndATurnWithoutKeepAlive) {
   EXPECT_EQ(rig.robot_.pose(), pose);
 }
 
+// Through cadre-sim's TCP seam (SimServer, driven step by step from this thread): a client that
+// drives and then drops its connection leaves the robot closed and stopped.
+TEST(P3atEmulatorSafety, CadreSimEndsTheSessionWhenTheTcpClientGoes) {
+  auto spec = sim_world::parse_world(
+      "world: drop\narea: [[0, 0], [10, 0], [10, 10], [0, 10]]\nsafe_zone: [[8, 0], [10, 0], [10, 2], [8, 2]]\n"
+      "robots:\n  - {id: r1, start: [5, 5, 0], devices: [base]}\n",
+      "");
+  ASSERT_TRUE(spec) << spec.error().message;
+  sim_world::World world(std::move(*spec), std::chrono::steady_clock::now());
+  const int port = 31000 + static_cast<int>(::getpid() % 2000);
+  const std::string run_dir = "/tmp/cadre-p3at-drop-" + std::to_string(::getpid());
+  auto server = sim_world::SimServer::create(world, sim_world::ServerConfig{.run_dir = run_dir, .base_port = port});
+  ASSERT_TRUE(server) << server.error().message;
+  const auto pump = [&](std::chrono::milliseconds d) {
+    const auto end = std::chrono::steady_clock::now() + d;
+    while (std::chrono::steady_clock::now() < end) {
+      (*server)->poll_io(5ms);
+      (*server)->tick(std::chrono::steady_clock::now());
+    }
+  };
+  {
+    auto link = arcos::open_transport("127.0.0.1:" + std::to_string(port));
+    ASSERT_TRUE(link) << link.error().message;
+    for (const auto& f : {arcos::encode_command_raw(arcos::kSync0), arcos::encode_command_raw(arcos::kSync1),
+                          arcos::encode_command_raw(arcos::kSync2), cmd(Command::kOpen), cmd(Command::kEnable, 1),
+                          cmd(Command::kVel, 300)}) {
+      ASSERT_TRUE((*link)->write(f));
+      pump(30ms);
+    }
+    pump(200ms);
+    ASSERT_TRUE(world.base(0)->is_open());
+    EXPECT_EQ(world.base(0)->velocity(), 300.0);
+  }   // the client goes away without CLOSE
+  pump(100ms);
+  EXPECT_FALSE(world.base(0)->is_open());
+  EXPECT_FALSE(world.base(0)->motors_enabled());
+  EXPECT_EQ(world.base(0)->velocity(), 0.0);
+  EXPECT_EQ(world.base(0)->sessions_ended_by_link(), 1);
+  EXPECT_NE(world.status_json().find("\"open\":false"), std::string::npos);
+  const double x = world.true_pose(0).x();
+  pump(300ms);
+  EXPECT_EQ(world.true_pose(0).x(), x);
+  server->reset();
+  std::error_code ec;
+  std::filesystem::remove_all(run_dir, ec);
+}
+
 // --- cadre-bridge's BaseDriver against the same rules ------------------------------------------------
 
 class DriverRig {
