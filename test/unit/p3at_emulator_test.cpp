@@ -403,35 +403,50 @@ TEST(P3atEmulatorSession, CadreSimSendsSipsAtASteadyPeriodOverTcp) {
   auto link = arcos::open_transport("127.0.0.1:" + std::to_string(port));
   ASSERT_TRUE(link) << link.error().message;
   arcos::StreamDecoder dec;
-  std::vector<std::chrono::steady_clock::time_point> when;
-  const auto deadline = std::chrono::steady_clock::now() + 10s;
   const auto send = [&](const std::vector<std::uint8_t>& f) { EXPECT_TRUE((*link)->write(f)); };
   for (std::uint8_t n : {arcos::kSync0, arcos::kSync1, arcos::kSync2}) send(arcos::encode_command_raw(n));
   send(cmd(Command::kOpen));
   auto last_pulse = std::chrono::steady_clock::now();
-  while (when.size() < 25 && std::chrono::steady_clock::now() < deadline) {
-    std::array<std::uint8_t, 512> buf{};
-    auto n = (*link)->read(buf, arcos::Millis{5});
-    ASSERT_TRUE(n);
-    dec.feed(std::span(buf).first(*n));
-    while (auto r = dec.next()) {
-      if (*r && is_sip(**r)) when.push_back(std::chrono::steady_clock::now());
+  // Arrival times of the next `count` SIPs (this thread's clock: the machine's load adds jitter).
+  const auto sips = [&](std::size_t count) {
+    std::vector<std::chrono::steady_clock::time_point> when;
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (when.size() < count && std::chrono::steady_clock::now() < deadline) {
+      std::array<std::uint8_t, 512> buf{};
+      auto n = (*link)->read(buf, arcos::Millis{5});
+      if (!n) break;
+      dec.feed(std::span(buf).first(*n));
+      while (auto r = dec.next()) {
+        if (*r && is_sip(**r)) when.push_back(std::chrono::steady_clock::now());
+      }
+      if (std::chrono::steady_clock::now() - last_pulse > 200ms) {
+        send(cmd(Command::kPulse));
+        last_pulse = std::chrono::steady_clock::now();
+      }
     }
-    if (std::chrono::steady_clock::now() - last_pulse > 200ms) {
-      send(cmd(Command::kPulse));
-      last_pulse = std::chrono::steady_clock::now();
+    return when;
+  };
+  (void)sips(2);   // the first may follow OPEN closely
+  // Quantised to the 20 ms tick, many gaps are 80 or 120 ms; steady, they are 100 +- 1 ms. A
+  // window of 20 gaps passes with at most 2 outside 100 +- 8 ms; up to 3 windows, as a busy
+  // machine may delay this thread now and then.
+  int best = 1000;
+  double best_mean = 0.0;
+  for (int window = 0; window < 3 && best > 2; ++window) {
+    const auto when = sips(21);
+    ASSERT_EQ(when.size(), 21u);
+    int off = 0;
+    for (std::size_t i = 1; i < when.size(); ++i) {
+      const auto gap = std::chrono::duration_cast<std::chrono::milliseconds>(when[i] - when[i - 1]);
+      if (gap < 92ms || gap > 108ms) ++off;
+    }
+    if (off < best) {
+      best = off;
+      best_mean = std::chrono::duration<double, std::milli>(when.back() - when.front()).count() / 20.0;
     }
   }
-  ASSERT_GE(when.size(), 25u);
-  int off = 0;
-  for (std::size_t i = 2; i < when.size(); ++i) {   // from the third: the first may follow OPEN closely
-    const auto gap = std::chrono::duration_cast<std::chrono::milliseconds>(when[i] - when[i - 1]);
-    if (gap < 92ms || gap > 108ms) ++off;
-  }
-  EXPECT_LE(off, 3) << "SIP gaps outside 100 +- 8 ms";
-  const auto mean = (when.back() - when[2]) / static_cast<long>(when.size() - 3);
-  const double mean_ms = std::chrono::duration<double, std::milli>(mean).count();
-  EXPECT_NEAR(mean_ms, 100.0, 3.0);
+  EXPECT_LE(best, 2) << "SIP gaps outside 100 +- 8 ms in every window";
+  EXPECT_NEAR(best_mean, 100.0, 2.0);
 }
 
 // --- safety ----------------------------------------------------------------------------------------
@@ -595,6 +610,49 @@ TEST(P3atEmulatorSafety, CadreSimEndsTheSessionWhenTheTcpClientGoes) {
   server->reset();
   std::error_code ec;
   std::filesystem::remove_all(run_dir, ec);
+}
+
+TEST(P3atEmulatorSafety, AKilledRobotLosesItsSessionAndARevivedOneMustBeSyncedAgain) {
+  auto spec = sim_world::parse_world(
+      "world: kill\narea: [[0, 0], [10, 0], [10, 10], [0, 10]]\nsafe_zone: [[8, 0], [10, 0], [10, 2], [8, 2]]\n"
+      "robots:\n  - {id: r1, start: [5, 5, 0], devices: [base]}\n",
+      "");
+  ASSERT_TRUE(spec) << spec.error().message;
+  sim_world::World world(std::move(*spec), kT0);
+  auto pair = arcos::make_socketpair();
+  ASSERT_TRUE(pair);
+  world.attach_base(0, std::move(pair->a));
+  RawClient client(std::move(pair->b));
+  TimePoint t = kT0;
+  std::vector<Packet> got;
+  const auto run = [&](std::chrono::milliseconds d) {
+    for (const TimePoint end = t + d; t < end;) {
+      t += 10ms;
+      world.step(t);
+      for (auto& p : client.read()) got.push_back(p);
+    }
+  };
+  for (const auto& f : {arcos::encode_command_raw(arcos::kSync0), arcos::encode_command_raw(arcos::kSync1),
+                        arcos::encode_command_raw(arcos::kSync2), cmd(Command::kOpen), cmd(Command::kEnable, 1),
+                        cmd(Command::kVel, 300)}) {
+    client.send(f);
+    run(20ms);
+  }
+  ASSERT_TRUE(world.base(0)->is_open());
+  EXPECT_EQ(world.command("kill r1"), "ok kill r1");
+  EXPECT_FALSE(world.base(0)->is_open());
+  EXPECT_EQ(world.base(0)->velocity(), 0.0);
+  run(500ms);
+  EXPECT_EQ(world.command("revive r1"), "ok revive r1");
+  got.clear();
+  client.send(cmd(Command::kPulse));   // the old session's keep-alive: a SYNC0 to a closed controller
+  client.send(cmd(Command::kVel, 300));
+  run(500ms);
+  EXPECT_FALSE(world.base(0)->is_open());
+  EXPECT_TRUE(std::none_of(got.begin(), got.end(), is_sip));
+  ASSERT_FALSE(got.empty());
+  EXPECT_EQ(got.front().type, arcos::kSync0);   // answered as a SYNC0
+  EXPECT_EQ(world.base(0)->velocity(), 0.0);
 }
 
 // --- cadre-bridge's BaseDriver against the same rules ------------------------------------------------

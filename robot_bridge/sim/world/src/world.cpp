@@ -348,7 +348,9 @@ Result<cv::Mat> World::render_camera(std::size_t robot) {
 void World::set_camera_link(std::size_t robot, const CameraLinkInfo& info) { impl_->robots.at(robot).camera_link = info; }
 
 void World::set_killed(std::size_t robot, bool on) {
-  impl_->robots.at(robot).killed = on;
+  auto& r = impl_->robots.at(robot);
+  if (on && !r.killed && r.base) r.base->end_session();   // powered off: the controller's session is gone
+  r.killed = on;
   impl_->apply_knobs(impl_->robots[robot]);
 }
 void World::set_stalled(std::size_t robot, bool on) {

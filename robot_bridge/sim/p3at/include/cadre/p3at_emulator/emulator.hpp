@@ -94,6 +94,9 @@ class P3atEmulator {
   void set_link_cut(bool cut);     // nothing answered; bytes that arrive meanwhile are lost
   void set_estop(bool pressed);    // pressed: motors off, stops; released: motors stay off until ENABLE
   void set_sonar_range(int number, std::uint16_t range_mm);
+  // The controller loses power (cadre-sim's kill): the session ends, motors off, stopped; the
+  // link stays (a client still connected must SYNC again). Odometry is kept.
+  void end_session() { close_session(); }
   // The world moves the true pose (mm, mm, rad), e.g. back out of an obstacle it ran into;
   // odometry is not told (the wheels turned), as when a real base pushes against a wall.
   void set_pose(const Eigen::Vector3d& pose) { pose_ = pose; }

@@ -20,7 +20,8 @@
 // disposed (no longer rendered, sensed or grippable). A robot whose disc (robot_radius_m) would
 // enter an obstacle is held at its last free position (it may still turn): `blocked` in status.
 // Cameras see every object neither disposed nor held by the robot itself.
-// Fault knobs: kill (base link cut and E-stop, CAN nodes silent, camera black; revive undoes it,
+// Fault knobs: kill (power off: the base's session ends, its link is cut and E-stopped, CAN nodes
+// silent, camera black; revive undoes it (a base client must SYNC again),
 // the base's motors stay off until the client sends ENABLE, as on a real E-stop release), stall
 // (both motors), silence (one CAN node), blackout (camera), cut (the base link: nothing read or
 // answered). Knobs compose: revive leaves a separately set stall/silence/blackout/cut in place.
