@@ -21,10 +21,9 @@
 // enter an obstacle is held at its last free position (it may still turn): `blocked` in status.
 // Cameras see every object neither disposed nor held by the robot itself.
 // Fault knobs: kill (power off: the base's session ends, its link is cut and E-stopped, CAN nodes
-// silent, camera black; revive undoes it (a base client must SYNC again),
-// the base's motors stay off until the client sends ENABLE, as on a real E-stop release), stall
-// (both motors), silence (one CAN node), blackout (camera), cut (the base link: nothing read or
-// answered). Knobs compose: revive leaves a separately set stall/silence/blackout/cut in place.
+// silent, camera black; revive undoes it: a base client must SYNC again and ENABLE the motors),
+// stall (both motors), silence (one CAN node), blackout (camera), cut (the base link: nothing
+// answered, the bytes sent meanwhile are lost). Knobs compose: revive leaves a separately set stall/silence/blackout/cut in place.
 // Deterministic given the clock and the clients' bytes (camera noise seeded per robot).
 // Thread-safety: one thread.
 #pragma once
