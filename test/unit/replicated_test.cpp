@@ -523,6 +523,36 @@ TEST(ReplicatedObjects, AReportWithoutAPositionIsRejectedAloneAndTheTableSurvive
   EXPECT_FALSE(ReplicatedState::restore(ied(), bad));
 }
 
+TEST(ReplicatedObjects, AnEventAboutAKnownObjectCarriesTheTablesRefinedPosition) {
+  ReplicatedState s = with_patrol_area();
+  step(s, 1, 2000,
+       {from("bridge/patroller-1", 1, 1, identify("a", 1.0, 5.0)), from("bridge/patroller-1", 1, 2, identify("b", 2.5, 4.6))});
+  const Point table = s.objects().objects().begin()->second.position;
+  GoalId machine{0};
+  for (const auto& [id, g] : s.control().goals().instances()) {
+    if (g.cls == GoalClassId{"MachineIdentification"}) machine = id;
+  }
+  ASSERT_NE(machine.value, 0u);
+  // The identifier raises defuse with its goal's (first report's) position: the DefuseIED goal
+  // gets the table's estimate instead.
+  step(s, 1, 3000,
+       {from("bridge/identifier-1", 1, 1,
+             AppEvent{EventClassId{"defuse"}, {{"object", std::string{"object-1"}}, {"position", Point{1.0, 5.0}}}, machine})});
+  const GoalInstance* defuse = nullptr;
+  for (const auto& [id, g] : s.control().goals().instances()) {
+    if (g.cls == GoalClassId{"DefuseIED"}) defuse = &g;
+  }
+  ASSERT_NE(defuse, nullptr);
+  const auto& p = std::get<Point>(defuse->params.at("position"));
+  EXPECT_DOUBLE_EQ(p.x, table.x);
+  EXPECT_DOUBLE_EQ(p.y, table.y);
+  EXPECT_GT(p.x, 1.0);  // moved towards the second report
+  // An event naming no table object goes on as it is.
+  EXPECT_FALSE(s.objects().refined(AppEvent{EventClassId{"defuse"}, {{"object", std::string{"x-1"}}, {"position", Point{1, 1}}}, machine}));
+  EXPECT_FALSE(s.objects().refined(AppEvent{EventClassId{"defuse"}, {{"object", std::string{"object-99"}}, {"position", Point{1, 1}}}, machine}));
+  EXPECT_FALSE(s.objects().refined(AppEvent{EventClassId{"defuse"}, {{"object", std::string{"object-1x"}}, {"position", Point{1, 1}}}, machine}));
+}
+
 TEST(ReplicatedSnapshot, ARestoredStateHasEqualDigestsAndBehavesIdentically) {
   Retention r;
   r.final_goals = 2;

@@ -67,6 +67,32 @@ Result<ObjectTable::Association> ObjectTable::associate(const AppEvent& report, 
   return out;
 }
 
+std::optional<AppEvent> ObjectTable::refined(const AppEvent& e) const {
+  if (!policy_ || e.cls == policy_->report) return std::nullopt;
+  auto id = e.params.find(policy_->id_param);
+  auto pos = e.params.find(policy_->position_param);
+  if (id == e.params.end() || pos == e.params.end() || !std::holds_alternative<Point>(pos->second)) return std::nullopt;
+  const auto* name = std::get_if<std::string>(&id->second);
+  constexpr std::string_view kPrefix = "object-";
+  if (name == nullptr || !name->starts_with(kPrefix) || name->size() == kPrefix.size() ||
+      name->size() > kPrefix.size() + 20) {
+    return std::nullopt;
+  }
+  std::uint64_t n = 0;
+  for (std::size_t i = kPrefix.size(); i < name->size(); ++i) {
+    const char c = (*name)[i];
+    if (c < '0' || c > '9') return std::nullopt;
+    const auto digit = static_cast<std::uint64_t>(c - '0');
+    if (n > (std::numeric_limits<std::uint64_t>::max() - digit) / 10) return std::nullopt;
+    n = n * 10 + digit;
+  }
+  auto it = objects_.find(n);
+  if (it == objects_.end() || it->second.id != *name) return std::nullopt;
+  AppEvent out = e;
+  out.params.insert_or_assign(policy_->position_param, Value{it->second.position});
+  return out;
+}
+
 json ObjectTable::encode() const {
   json list = json::array();
   for (const auto& [n, o] : objects_) {

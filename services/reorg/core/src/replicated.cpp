@@ -333,6 +333,14 @@ Result<Applied> ReplicatedState::apply(const Command& c, std::uint64_t index) {
   return out;
 }
 
+// An event about a known object goes on with the object table's position estimate.
+Result<void> ReplicatedState::defer_refined(const Input& input) {
+  if (const auto* e = std::get_if<AppEvent>(&input)) {
+    if (auto r = objects_.refined(*e)) return control_.defer(Input{std::move(*r)});
+  }
+  return control_.defer(input);
+}
+
 void ReplicatedState::intake(const Envelope& e, std::uint64_t term, Applied& out, InCommand& in) {
   Ack& ack = in.of(out, e.source, term);  // out.acks does not grow again in this call
   const auto refuse = [&](std::string reason, std::uint64_t min_incarnation) {
@@ -414,7 +422,7 @@ void ReplicatedState::intake(const Envelope& e, std::uint64_t term, Applied& out
           }
         }
       }
-    } else if (auto ok = control_.defer(e.input); !ok) {
+    } else if (auto ok = defer_refined(e.input); !ok) {
       out.log.push_back(fmt::format("rejected input {} (incarnation {}) of {}: {}", e.seq, e.incarnation,
                                     printable(e.source), ok.error().message));
       ack.rejected_seq = e.seq;

@@ -6,7 +6,9 @@
 //    object: its position estimate is refined and the report goes no further (no new goal);
 //  - otherwise it is a new object: the table gives it the next id ("object-1", "object-2", ...:
 //    unique across robots, role instances and restarts, since the table is replicated state),
-//    the report's id parameter is replaced by it, and the goal model creates its goals.
+//    the report's id parameter is replaced by it, and the goal model creates its goals;
+//  - a later event about a known object (`defuse`, raised on its identification goal) gets the
+//    table's position estimate, refined by every report since its goals were made (refined()).
 // An object is never raised twice: its entry stays (up to kMaxObjects, then the oldest go).
 //
 //   ObjectTable t{policy};
@@ -58,6 +60,12 @@ class ObjectTable {
   [[nodiscard]] bool is_report(const AppEvent& e) const { return policy_ && e.cls == policy_->report; }
   // A report lacking a point position is not associated: kInvalidInput (the input is rejected).
   [[nodiscard]] Result<Association> associate(const AppEvent& report, const std::string& reporter);
+
+  // Another event about a known object (its id parameter names one: "object-N", as the goals
+  // made from its report carry it, e.g. `defuse` raised on its identification goal): the same
+  // event with the position parameter set to the table's estimate, which later reports refined
+  // after the goals were made. Nothing for any other event.
+  [[nodiscard]] std::optional<AppEvent> refined(const AppEvent& e) const;
 
   [[nodiscard]] const std::map<std::uint64_t, TrackedObject>& objects() const { return objects_; }
   [[nodiscard]] std::uint64_t merged() const { return merged_; }

@@ -160,6 +160,7 @@ class ReplicatedState {
   explicit ReplicatedState(ControlComponent c, Retention r) : control_(std::move(c)), retention_(r) {}
   struct InCommand;
   void intake(const Envelope& e, std::uint64_t term, Applied& out, InCommand& in);
+  [[nodiscard]] Result<void> defer_refined(const Input& input);
   std::map<std::string, SenderRecord>::iterator admit(const Envelope& e, std::uint64_t term, Applied& out);
   void forget_sender(std::map<std::string, SenderRecord>::iterator it, Applied& out, std::string_view why);
   [[nodiscard]] bool exempt(const std::string& source, const SenderRecord& r, std::uint64_t term) const;
