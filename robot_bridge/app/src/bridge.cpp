@@ -79,10 +79,7 @@ struct Bridge::Impl {
   std::optional<bridge::Outbox> outbox;
 
   Eigen::Vector3d start = Eigen::Vector3d::Zero();
-  // The latest camera frame's detections, its number (from 1; 0: none yet) and the pose it was read at.
   std::vector<bridge::Detection> detections;
-  std::uint64_t camera_frame = 0;
-  Eigen::Vector3d frame_pose = Eigen::Vector3d::Zero();
   std::optional<bridge::TraceSample> trace;
   bridge::GripperPhase gripper = bridge::GripperPhase::kUnknown;
   std::map<std::uint64_t, bridge_dds::HeldGoal> held;
@@ -197,12 +194,10 @@ void Bridge::Impl::read_camera(TimePoint now) {
   camera::Frame f = std::move(**frame);
   f.stamp = stamp;
   camera_health.observe(f);
-  auto found = detector->detect(f.image);
-  if (!found) return;  // not a frame the roles see (neither a sighting nor a miss)
   detections.clear();
+  auto found = detector->detect(f.image);
+  if (!found) return;
   for (const auto& d : *found) detections.push_back({d.bearing_rad, d.range_m, d.confidence});
-  ++camera_frame;
-  frame_pose = world_pose();
 }
 
 void Bridge::Impl::read_bus(TimePoint now) {
@@ -342,8 +337,6 @@ Result<void> Bridge::Impl::step(TimePoint now) {
   p.pose = world_pose();
   if (base) p.ranges = BaseLink::sensing(base->state(), now, config.navigation.avoid.sonar_max_age_s);
   p.detections = detections;
-  p.camera_frame = camera_frame;
-  p.frame_pose = frame_pose;
   if (config.devices.camera) p.camera_mount = config.devices.camera->mount;
   p.trace = trace;
   p.gripper = gripper;
@@ -354,6 +347,7 @@ Result<void> Bridge::Impl::step(TimePoint now) {
   const bridge::TickOutput out = rcc->tick(now, p);
   for (const auto& [goal, line] : out.log) log(fmt::format("goal {}: {}", goal.value, line));
   if (auto ok = act(out, now); !ok) return ok;
+  detections.clear();  // each frame's detections are seen once
 
   if (auto changed = health->update(readings(now))) {
     possesses.clear();
@@ -441,9 +435,8 @@ Result<std::unique_ptr<Bridge>> Bridge::create(BridgeOptions options) {
   impl->link = std::move(*link);
 
   impl->health.emplace(impl->config);
-  // Object ids unique to this run of this robot: "<id>.<start time, UTC ms>-<n>", one counter for
-  // all its role instances (the steady clock's ms restart with the machine: not unique).
-  const auto t0 = std::chrono::duration_cast<milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  // Object ids unique to this run of this robot: "<id>.<start time in ms>-<n>".
+  const auto t0 = to_ms(bridge::Clock::now());
   impl->rcc.emplace(bridge::RoleControl::from_config(impl->config, fmt::format("{}.{}", id, t0)));
   if (auto ok = impl->open_devices(bridge::Clock::now()); !ok) return std::unexpected(ok.error());
   impl->log(fmt::format("bridge {} ({}) up: base {}, CAN {}, camera {}; outbox {} (incarnation {}, next seq {})",

@@ -70,10 +70,6 @@ struct KnownObject {
 struct Perception {
   Eigen::Vector3d pose = Eigen::Vector3d::Zero();  // x, y (m), theta (rad), world frame
   std::vector<Detection> detections;               // from the latest camera frame
-  // That frame's number (1, 2, ... per camera; 0: no frame yet) and the pose it was taken at: a
-  // role takes each frame once. Unset: `detections` are a new frame at every step, seen from `pose`.
-  std::optional<std::uint64_t> camera_frame;
-  std::optional<Eigen::Vector3d> frame_pose;
   Eigen::Vector3d camera_mount = Eigen::Vector3d::Zero();  // camera x, y, yaw in the robot frame
   std::optional<TraceSample> trace;                // the latest reading
   GripperPhase gripper = GripperPhase::kUnknown;
