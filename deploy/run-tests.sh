@@ -27,6 +27,8 @@ fi
 if ((sanitize)); then
   CADRE_CMAKE_ARGS="-DCADRE_WERROR=ON -DCADRE_SANITIZER=address,undefined -DCADRE_BUILD_BENCHMARKS=OFF" \
     CADRE_BUILD_TARGET=cadre_unit_tests "$here/deploy/bootstrap.sh" "$here/build-asan"
-  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+  # The Raft simulations run 200 fault schedules in the main pass; 50 under the sanitizers
+  # (5-10 times slower) keep the pass short and still run every kind of fault.
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 CADRE_SIM_SCHEDULES="${CADRE_SIM_SCHEDULES:-50}" \
     ctest --test-dir "$here/build-asan" --output-on-failure --timeout 900 -j "$(nproc)" -L unit
 fi
