@@ -29,6 +29,7 @@ if ((sanitize)); then
     CADRE_BUILD_TARGET=cadre_unit_tests "$here/deploy/bootstrap.sh" "$here/build-asan"
   # The Raft simulations run 200 fault schedules in the main pass; 50 under the sanitizers
   # (5-10 times slower) keep the pass short and still run every kind of fault.
-  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 CADRE_SIM_SCHEDULES="${CADRE_SIM_SCHEDULES:-50}" \
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 LSAN_OPTIONS="suppressions=$here/deploy/lsan.supp" \
+    CADRE_SIM_SCHEDULES="${CADRE_SIM_SCHEDULES:-50}" \
     ctest --test-dir "$here/build-asan" --output-on-failure --timeout 900 -j "$(nproc)" -L unit
 fi

@@ -15,6 +15,8 @@ Replica::Replica(ReplicaConfig config, Organization org, ReplicatedState initial
   consensus_ = std::make_unique<Consensus>(config_.consensus, store, transport, clock_, *fsm_, log_);
 }
 
+Replica::~Replica() { consensus_.reset(); }
+
 Result<void> Replica::start() { return consensus_->start(); }
 
 void Replica::offer(Envelope e, ReplicaOutput& out) {

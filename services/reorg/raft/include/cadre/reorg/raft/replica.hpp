@@ -70,6 +70,10 @@ class Replica {
  public:
   Replica(ReplicaConfig config, Organization org, ReplicatedState initial, RaftStore& store, Transport& transport,
           CadreIo::Clock clock, CadreIo::Clock utc_clock, Consensus::Log log = {});
+  // The Raft server goes first: closing it fires pending callbacks, which use the other members.
+  ~Replica();
+  Replica(const Replica&) = delete;
+  Replica& operator=(const Replica&) = delete;
   [[nodiscard]] Result<void> start();
   void deliver(std::string_view bytes) { consensus_->deliver(bytes); }
   // The leader's intake (ignored, and nothing acked, on a follower: the sender resends).
