@@ -415,9 +415,7 @@ class OrganizationReader {
     if (auto x = m->require(r_, "report", "the event class that reports an object")) {
       if (auto id = ref(*x, names_.events, "'report' of 'objects'")) {
         p.report = EventClassId{*id};
-        for (const EventClass& e : org.goals.events) {
-          if (e.id == p.report) event = &e;
-        }
+        event = org.goals.find_event(p.report);
       }
     }
     auto param = [&](std::string_view key, ParamType type, std::string_view type_name, std::string& out) {

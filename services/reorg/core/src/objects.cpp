@@ -73,24 +73,26 @@ std::optional<AppEvent> ObjectTable::refined(const AppEvent& e) const {
   auto pos = e.params.find(policy_->position_param);
   if (id == e.params.end() || pos == e.params.end() || !std::holds_alternative<Point>(pos->second)) return std::nullopt;
   const auto* name = std::get_if<std::string>(&id->second);
+  const TrackedObject* o = name != nullptr ? find(*name) : nullptr;
+  if (o == nullptr) return std::nullopt;
+  AppEvent out = e;
+  out.params.insert_or_assign(policy_->position_param, Value{o->position});
+  return out;
+}
+
+// "object-N" -> the table's object N, if it holds it.
+const TrackedObject* ObjectTable::find(std::string_view id) const {
   constexpr std::string_view kPrefix = "object-";
-  if (name == nullptr || !name->starts_with(kPrefix) || name->size() == kPrefix.size() ||
-      name->size() > kPrefix.size() + 20) {
-    return std::nullopt;
-  }
+  if (!id.starts_with(kPrefix) || id.size() == kPrefix.size() || id.size() > kPrefix.size() + 20) return nullptr;
   std::uint64_t n = 0;
-  for (std::size_t i = kPrefix.size(); i < name->size(); ++i) {
-    const char c = (*name)[i];
-    if (c < '0' || c > '9') return std::nullopt;
+  for (const char c : id.substr(kPrefix.size())) {
+    if (c < '0' || c > '9') return nullptr;
     const auto digit = static_cast<std::uint64_t>(c - '0');
-    if (n > (std::numeric_limits<std::uint64_t>::max() - digit) / 10) return std::nullopt;
+    if (n > (std::numeric_limits<std::uint64_t>::max() - digit) / 10) return nullptr;
     n = n * 10 + digit;
   }
   auto it = objects_.find(n);
-  if (it == objects_.end() || it->second.id != *name) return std::nullopt;
-  AppEvent out = e;
-  out.params.insert_or_assign(policy_->position_param, Value{it->second.position});
-  return out;
+  return it != objects_.end() && it->second.id == id ? &it->second : nullptr;
 }
 
 json ObjectTable::encode() const {

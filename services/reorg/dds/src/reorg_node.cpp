@@ -643,11 +643,9 @@ Result<void> ReorgNode::Impl::publish_objects(bool goals_changed) {
     if (auto ok = objects_writer->write(*w); !ok) return ok;
     published_objects.insert_or_assign(o.id, std::move(m));
   }
-  if (published_objects.size() > 2 * ObjectTable::kMaxObjects) {
-    std::erase_if(published_objects, [&](const auto& e) {
-      return std::none_of(table.objects().begin(), table.objects().end(),
-                          [&](const auto& t) { return t.second.id == e.first; });
-    });
+  // Objects the table let go (the oldest, beyond kMaxObjects) leave the record too.
+  if (published_objects.size() > table.objects().size()) {
+    std::erase_if(published_objects, [&](const auto& e) { return !table.contains(e.first); });
   }
   return {};
 }

@@ -23,6 +23,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -68,6 +69,8 @@ class ObjectTable {
   [[nodiscard]] std::optional<AppEvent> refined(const AppEvent& e) const;
 
   [[nodiscard]] const std::map<std::uint64_t, TrackedObject>& objects() const { return objects_; }
+  // Whether `id` ("object-N") names an object the table holds.
+  [[nodiscard]] bool contains(std::string_view id) const { return find(id) != nullptr; }
   [[nodiscard]] std::uint64_t merged() const { return merged_; }
   [[nodiscard]] const std::optional<ObjectPolicy>& policy() const { return policy_; }
 
@@ -78,6 +81,7 @@ class ObjectTable {
   [[nodiscard]] std::string digest_text() const;
 
  private:
+  [[nodiscard]] const TrackedObject* find(std::string_view id) const;
   std::optional<ObjectPolicy> policy_;
   std::map<std::uint64_t, TrackedObject> objects_;  // by number, oldest first
   std::uint64_t next_ = 1;
