@@ -26,7 +26,11 @@ function(cadre_apply_flags target)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
   if(CADRE_SANITIZER)
-    target_compile_options(${target} PRIVATE -fsanitize=${CADRE_SANITIZER} -fno-omit-frame-pointer)
+    # -O1 -g1 (line tables) after the build type's flags: under the sanitizers it compiles 2.2 times
+    # faster than -O2 -g (test/unit/plan_test.cpp: 27 s against 61 s) and reports keep file:line;
+    # -UNDEBUG runs the core's debug-only invariant checks in the sanitizer pass as well.
+    target_compile_options(${target} PRIVATE -O1 -g1 -UNDEBUG
+                                             -fsanitize=${CADRE_SANITIZER} -fno-omit-frame-pointer)
     target_link_options(${target} PRIVATE -fsanitize=${CADRE_SANITIZER})
   endif()
 endfunction()

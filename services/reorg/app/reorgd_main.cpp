@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
                  "3 tolerates one failure, 2 none)")
       ->capture_default_str();
   bool join = false;
+  bool no_standby = false;
   app.add_flag("--join", join,
                "a new replica joining a running cluster: its new journal gets no configuration; it waits until\n"
                "an operator adds it (cadre-console: replica add NAME, then replica promote NAME)");
@@ -75,6 +76,9 @@ int main(int argc, char** argv) {
                  "the journal's goal archive keeps about this many of the newest archived goals (some 200 bytes\n"
                  "each); older ones are deleted. 0 keeps every one (the journal then grows without bound)")
       ->capture_default_str();
+  app.add_flag("--no-standby-writers", no_standby,
+               "a follower opens no idle writers for the next term (a new leader then creates its writers\n"
+               "after its election, and agents get its first assignments one discovery round later)");
   app.add_option("--sender-expiry-s", sender_expiry_s,
                  "a sender unseen this long is forgotten (it must then start a new incarnation)")
       ->capture_default_str()->check(CLI::Range(std::int64_t{1}, std::int64_t{31536000}));
@@ -128,6 +132,7 @@ int main(int argc, char** argv) {
   config.retention.final_age_ms = final_age_s * 1000;
   config.retention.sender_expiry_ms = sender_expiry_s * 1000;
   config.archived_goals = archived_goals;
+  config.standby_writers = !no_standby;
   if (const char* unsafe = std::getenv("CADRE_UNSAFE_ACK_BEFORE_COMMIT"); unsafe != nullptr && std::string{unsafe} == "1") {
     config.unsafe_ack_before_commit = true;
     fmt::print(stderr, "cadre-reorgd: WARNING: CADRE_UNSAFE_ACK_BEFORE_COMMIT=1: inputs are acknowledged before "

@@ -111,6 +111,19 @@ struct ReorgNode::Impl {
   std::optional<cd::Writer<cadre_ObjectReport>> objects_writer;  // the leader's: the team's object table
   std::optional<cd::Writer<cadre_ReplicaStatus>> status_writer;
   std::optional<cd::Writer<cadre_RaftMessage>> raft_writer;
+  // A follower's writers for the term after the one it follows (standby_term), idle: readers
+  // match them long before a failover, so a leader of that term publishes at once instead of
+  // waiting for discovery and a heartbeat/NACK round (the tail of the failover time). An idle
+  // writer owns no instance (exclusive ownership goes to writers that wrote one), so a strength
+  // above the live leader's changes nothing until this replica leads and writes.
+  struct LeaderWriters {
+    std::uint64_t term = 0;
+    cd::Writer<cadre_GoalInstance> goals;
+    cd::Writer<cadre_Assignment> assignments;
+    cd::Writer<cadre_Ack> acks;
+  };
+  std::optional<LeaderWriters> standby;
+  bool writers_in_advance = false;  // this term's writers were the standby ones
 
   std::unique_ptr<cd::LivelinessTracker> agents_liveness;
   std::unique_ptr<cd::LivelinessTracker> replicas_liveness;
@@ -166,6 +179,8 @@ struct ReorgNode::Impl {
   void take_agents();
   void take_replicas();
   Result<void> take_inputs(raft::ReplicaOutput& out);
+  Result<LeaderWriters> leader_writers(std::uint64_t term) const;
+  Result<void> prepare_standby(std::uint64_t term);
   Result<void> become_leader(std::uint64_t term);
   void step_down();
   Result<void> open_inputs();
@@ -459,7 +474,7 @@ Result<void> ReorgNode::Impl::take_inputs(raft::ReplicaOutput& out) {
   return {};
 }
 
-Result<void> ReorgNode::Impl::become_leader(std::uint64_t term) {
+Result<ReorgNode::Impl::LeaderWriters> ReorgNode::Impl::leader_writers(std::uint64_t term) const {
   const auto owned = cd::profiles::replica_writer(config.replica_id, strength_of(term));
   const cd::Participant& p = *participant;
   auto g = cd::Writer<cadre_GoalInstance>::create(p, *goals_topic, owned);
@@ -468,11 +483,39 @@ Result<void> ReorgNode::Impl::become_leader(std::uint64_t term) {
   if (!a) return fail(a.error().code, "assignments writer: {}", a.error().message);
   auto k = cd::Writer<cadre_Ack>::create(p, *acks_topic, owned);
   if (!k) return fail(k.error().code, "acks writer: {}", k.error().message);
-  auto o = cd::Writer<cadre_ObjectReport>::create(p, *objects_topic, cd::profiles::sender_writer(config.replica_id));
+  return LeaderWriters{term, std::move(*g), std::move(*a), std::move(*k)};
+}
+
+// A follower keeps idle writers for the next term ready (see LeaderWriters); a leader none.
+Result<void> ReorgNode::Impl::prepare_standby(std::uint64_t term) {
+  if (led_term != 0 || !config.standby_writers) {
+    standby.reset();
+    return {};
+  }
+  if (term == 0 || (standby && standby->term == term + 1)) return {};
+  standby.reset();
+  auto w = leader_writers(term + 1);
+  if (!w) return std::unexpected(w.error());
+  standby.emplace(std::move(*w));
+  return {};
+}
+
+Result<void> ReorgNode::Impl::become_leader(std::uint64_t term) {
+  std::optional<LeaderWriters> w;
+  if (standby && standby->term == term) w.emplace(std::move(*standby));  // matched already
+  standby.reset();
+  writers_in_advance = w.has_value();
+  if (!w) {
+    auto fresh = leader_writers(term);
+    if (!fresh) return std::unexpected(fresh.error());
+    w.emplace(std::move(*fresh));
+  }
+  auto o = cd::Writer<cadre_ObjectReport>::create(*participant, *objects_topic,
+                                                  cd::profiles::sender_writer(config.replica_id));
   if (!o) return fail(o.error().code, "objects writer: {}", o.error().message);
-  goals_writer.emplace(std::move(*g));
-  assignments_writer.emplace(std::move(*a));
-  acks_writer.emplace(std::move(*k));
+  goals_writer.emplace(std::move(w->goals));
+  assignments_writer.emplace(std::move(w->assignments));
+  acks_writer.emplace(std::move(w->acks));
   objects_writer.emplace(std::move(*o));
   published_objects.clear();
   objects_seen = 0;
@@ -667,6 +710,7 @@ Result<void> ReorgNode::Impl::publish(raft::ReplicaOutput& out) {
     if (led_term != 0) step_down();
     if (auto ok = become_leader(out.term); !ok) return ok;
   }
+  if (auto ok = prepare_standby(out.term); !ok) return ok;
   if (led_term == 0) return {};
   for (const Ack& a : out.acks) {
     if (auto ok = write_ack(a); !ok) return ok;
@@ -677,8 +721,9 @@ Result<void> ReorgNode::Impl::publish(raft::ReplicaOutput& out) {
     if (auto ok = unregister_goal(g.id.value); !ok) return ok;
   }
   if (out.publish_all) {
-    log(fmt::format("leader of term {}: publishing {} goals and {} assignments", led_term,
-                    state().control().goals().instances().size(), state().control().assignments().size()));
+    log(fmt::format("leader of term {}: publishing {} goals and {} assignments ({})", led_term,
+                    state().control().goals().instances().size(), state().control().assignments().size(),
+                    writers_in_advance ? "writers opened in the previous term" : "writers opened now"));
     if (auto ok = publish_all(); !ok) return ok;
     return publish_objects(true);
   }
@@ -885,6 +930,7 @@ void ReorgNode::shutdown() {
   n.agents_liveness.reset();  // before the participant
   n.replicas_liveness.reset();
   n.status_writer.reset();
+  n.standby.reset();
   n.acks_writer.reset();
   n.objects_writer.reset();
   n.assignments_writer.reset();

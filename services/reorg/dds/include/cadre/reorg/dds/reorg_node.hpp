@@ -70,6 +70,9 @@ struct NodeConfig {
   std::uint64_t archived_goals = 100'000;
   std::size_t max_inputs_per_command = 4096;
   std::size_t max_in_flight = 4;  // commands proposed and not yet applied
+  // A follower keeps idle goals/assignments/acks writers for the next term, already matched by
+  // every reader, so that a new leader of that term publishes without waiting for discovery.
+  bool standby_writers = true;
   // Fault injection only (cadre-reorgd: CADRE_UNSAFE_ACK_BEFORE_COMMIT=1): acks at intake, before
   // commit, as the old protocol did, to show that the system tests catch the loss.
   bool unsafe_ack_before_commit = false;
