@@ -5,9 +5,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include <fmt/format.h>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -349,6 +353,118 @@ TEST(Reorganizer, OneRoleKeepsTheCurrentRoleOfOneOfTwoEqualAgents) {
     EXPECT_EQ(r.moved, 0);
     EXPECT_EQ(r.gap, 0);
     EXPECT_EQ(agents_of(r), (std::vector<std::string>{"a", "b", "b"}));
+  }
+}
+
+// Agents that are equal in their capabilities but differ in something else the answer depends
+// on must not be treated as interchangeable by the one-role search's symmetry rule (equal
+// agents take roles in non-decreasing index order). In each case a must be a Sentry (role
+// index 1: two inspections, 0.8 each) and b a Patroller (index 0: the patrol, 1.0) for the
+// optimum (oaf 2.6, nothing moved). The root relaxation gives b the patrol and the third
+// inspection (two roles), so the search branches; taken for equal, a is branched on first and
+// b may then only be a Sentry (2.4, or 2.6 with both current assignments moved). Each case is
+// run with and without the dives (the warm start from the current roles would hide a search
+// that cannot reach the optimum) and against the exhaustive reference. Leaving the case's
+// difference out of the signature in reorganizer_bnb.cpp's symmetry() makes it fail
+// (services/reorg/README.md, "One role per agent").
+struct UnequalAgentsCase {
+  const char* name;
+  std::map<std::string, double> possesses_a;
+  std::vector<AgentTypeId> types_a;
+  std::vector<Assignment> current;
+  ReorgMode mode;
+  std::vector<GoalPin> pins;
+  std::vector<RoleRestriction> restrictions;
+};
+
+TEST(Reorganizer, OneRoleNeverTreatsAgentsThatDifferAsInterchangeable) {
+  const RoleId sentry{"Sentry"};
+  const std::map<std::string, double> capable{{"move", 1.0}, {"sense", 0.8}};
+  const std::vector<UnequalAgentsCase> cases = {
+      // kFull: a holds an inspection as Sentry, b the patrol as Patroller.
+      {.name = "current goals",
+       .possesses_a = capable,
+       .types_a = {},
+       .current = {make_assignment("a", sentry, 1), make_assignment("b", kPatroller, 2)},
+       .mode = ReorgMode::kFull,
+       .pins = {},
+       .restrictions = {}},
+      // kPartial: a's inspection is kept, so a is fixed to Sentry.
+      {.name = "fixed goals",
+       .possesses_a = capable,
+       .types_a = {},
+       .current = {make_assignment("a", sentry, 1)},
+       .mode = ReorgMode::kPartial,
+       .pins = {},
+       .restrictions = {}},
+      // The zone-1 inspections are pinned to a.
+      {.name = "pin",
+       .possesses_a = capable,
+       .types_a = {},
+       .current = {},
+       .mode = ReorgMode::kFull,
+       .pins = {GoalPin{.goal_class = kInspect,
+                        .match = {{"zone", Value{std::int64_t{1}}}},
+                        .agent = AgentId{"a"},
+                        .where = {}}},
+       .restrictions = {}},
+      // a may not be a Patroller: named, or by its type.
+      {.name = "restriction naming the agent",
+       .possesses_a = capable,
+       .types_a = {},
+       .current = {},
+       .mode = ReorgMode::kFull,
+       .pins = {},
+       .restrictions = {RoleRestriction{
+           .role = kPatroller, .only = false, .agents = {AgentId{"a"}}, .types = {}, .where = {}}}},
+      {.name = "restriction naming the type",
+       .possesses_a = capable,
+       .types_a = {AgentTypeId{"T0"}},
+       .current = {},
+       .mode = ReorgMode::kFull,
+       .pins = {},
+       .restrictions = {RoleRestriction{
+           .role = kPatroller, .only = false, .agents = {}, .types = {AgentTypeId{"T0"}}, .where = {}}}},
+      // Capabilities: a moves badly (a Patroller at 0.5).
+      {.name = "possesses",
+       .possesses_a = {{"move", 0.5}, {"sense", 0.8}},
+       .types_a = {},
+       .current = {},
+       .mode = ReorgMode::kFull,
+       .pins = {},
+       .restrictions = {}},
+  };
+  for (const UnequalAgentsCase& c : cases) {
+    Organization org;
+    org.name = "test";
+    org.roles.push_back(make_role(kPatroller, {"move"}, {{kPatrol, 1.0}}));  // index 0
+    org.roles.push_back(make_role(sentry, {"sense"}, {{kInspect, 1.0}}));    // index 1
+    org.policies.assignment.one_role_per_agent = true;
+    org.policies.assignment.max_goals_per_agent = 2;
+    org.policies.assignment.pins = c.pins;
+    org.policies.assignment.role_restrictions = c.restrictions;
+    auto zone = [](std::int64_t z) { return Params{{"zone", Value{z}}}; };
+    ReorgProblem problem = make_problem(
+        org, {make_agent("a", c.possesses_a, c.types_a), make_agent("b", capable, {AgentTypeId{"T1"}})},
+        {make_goal(1, kInspect, zone(1)), make_goal(2, kPatrol, zone(0)), make_goal(4, kInspect, zone(1)),
+         make_goal(5, kInspect, zone(2))},
+        c.current, c.mode);
+    const auto reference = reorganize_exhaustive(problem);
+    ASSERT_TRUE(reference.has_value()) << reference.error().message;
+    for (const bool dives : {true, false}) {
+      SCOPED_TRACE(fmt::format("{}, {}", c.name, dives ? "with dives" : "search alone"));
+      problem.one_role_dives = dives;
+      const ReorgResult r = solve(problem);
+      EXPECT_EQ(reference->oaf, 2'600'000);
+      EXPECT_EQ(reference->moved, 0);
+      EXPECT_EQ(r.oaf, 2'600'000);
+      EXPECT_EQ(r.moved, 0);
+      EXPECT_EQ(r.workload, reference->workload);
+      EXPECT_EQ(r.gap, 0);
+      for (const Assignment& as : r.assignments) {
+        EXPECT_EQ(as.role.value(), (as.agent == AgentId{"a"} ? sentry : kPatroller).value()) << "goal " << as.goal.value;
+      }
+    }
   }
 }
 
