@@ -1,34 +1,56 @@
 #!/usr/bin/env bash
 # The IED team in simulation, live: cadre-sim (a world of config/worlds/, default ied-lab), three
-# cadre-reorgd replicas, one cadre-bridge per robot of the world and a stand-in for the operator's
-# laptop, all on the loopback DDS config. Every bridge plans on the world's own map (--map). The
+# cadre-reorgd replicas, one cadre-bridge per robot of the world and the operator as
+# `cadre-console --script` (the laptop agent), all on the loopback DDS config. Every bridge plans on
+# the world's own map (--map; the pallet the faults add to the simulated world is not on it). The
 # operator asks to monitor the world's area; the team divides it, patrols, identifies what the
-# cameras find and carries IEDs to the safe zone. Part-way through a patroller is killed (kill -9)
-# and then the leader replica (the Raft leader; the other two elect a new one): the team
-# reorganizes each time.
-# Prints one line per thing that happens; ends when an IED is in the safe zone or after SECONDS.
-# Usage: deploy/sim-team.sh [--world NAME|FILE] [SECONDS] (default ied-lab, 300 s); --help.
-# NAME is a world of config/worlds/ (ied-lab: 5 robots, sim11: Figure 7's 11 robots); its robots'
-# ids name their robot file (patroller-2 -> config/robots/patroller.yaml), their devices which
-# simulated devices the bridge gets. Measured on ied-lab (load average 5, 20:53): the first IED
-# found at 50-90 s, identified as an IED at 88 s, carried towards the safe zone from then on and
-# still on the way at 240 s: robots drive at 0.25-0.4 m/s across a 20 m area.
-# Needs a build (deploy/bootstrap.sh). Logs stay in $CADRE_SIM_DIR (default a new /tmp folder).
+# cameras find and carries the IEDs to the safe zone. On the way (simulated seconds after the
+# operator's monitor): a camera is blacked out (20 s, until 70 s; at 80 s the operator asks for a
+# full reorganization, which gives the patroller its share again), a patroller's bridge is killed
+# (kill -9, 45 s) and then the leader replica (the Raft leader, 90 s; the other two elect a new one),
+# and a pallet that is not on the robots' map lies across a patrol strip (ied-lab and sim11).
+# Prints one line per thing that happens; ends when every IED of the world is disposed in the safe
+# zone, or after SECONDS of real time; then the mission report (cadre-mission-report: IEDs disposed,
+# inert objects identified, duplicate reports merged, goals lost, reorganization latencies, where
+# each robot's time went, each process's CPU and memory).
+# Usage: deploy/sim-team.sh [options] [SECONDS] (default 300); --help.
+#   --world NAME|FILE   a world of config/worlds/ (ied-lab: 5 robots, sim11: Figure 7's 11) or a file
+#   --time-scale S      the simulator runs S times faster than real time (default 1; the demo uses 3)
+#   --no-faults         no blackout, no kills
+#   --report-json FILE  the report's summary as one JSON document (the system tests read it)
+#   --jsonl FILE        the whole timeline as JSON Lines;  --png FILE  a picture of the run
+#   --interactive       the timeline goes to $CADRE_SIM_DIR/timeline.txt, an interactive cadre-console
+#                       (an observer) is attached, and the team runs until you `quit` it
+# Its robots' ids name their robot file (patroller-2 -> config/robots/patroller.yaml; copied with
+# the world's safe zone), their devices which simulated devices the bridge gets.
+# Needs a build (deploy/bootstrap.sh). Logs stay in $CADRE_SIM_DIR (default a new /tmp folder);
+# $CADRE_ORG overrides the organization file (config/organizations/ied.yaml), $CADRE_DDS_DOMAIN
+# the DDS domain, $CADRE_BASE_PORT the simulator's first TCP port (the system tests set them).
+# Exit: 0 every IED disposed (or --interactive), 1 not within SECONDS, 2 bad usage.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${CADRE_BUILD_DIR:-$here/build}
 usage() { sed -n '2,/^set -euo/p' "${BASH_SOURCE[0]}" | sed '$d' | sed 's/^# \{0,1\}//'; }
-world=ied-lab
+world=ied-lab scale=1 faults=true interactive=false report_json="" jsonl="" png=""
+need() { [ "$2" -ge 2 ] || { echo "sim-team.sh: $1 needs a value" >&2; exit 2; }; }
 while [ $# -gt 0 ]; do
   case $1 in
     -h|--help) usage; exit 0 ;;
-    --world) [ $# -ge 2 ] || { echo "sim-team.sh: --world needs a name or a file" >&2; exit 2; }; world=$2; shift 2 ;;
+    --world) need "$1" $#; world=$2; shift 2 ;;
     --world=*) world=${1#--world=}; shift ;;
+    --time-scale) need "$1" $#; scale=$2; shift 2 ;;
+    --no-faults) faults=false; shift ;;
+    --report-json) need "$1" $#; report_json=$2; shift 2 ;;
+    --jsonl) need "$1" $#; jsonl=$2; shift 2 ;;
+    --png) need "$1" $#; png=$2; shift 2 ;;
+    --interactive) interactive=true; shift ;;
     -*) echo "sim-team.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
     *) break ;;
   esac
 done
 seconds=${1:-300}
+[[ $seconds =~ ^[0-9]+$ ]] || { echo "sim-team.sh: SECONDS must be a whole number" >&2; exit 2; }
+[[ $scale =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "sim-team.sh: --time-scale must be a number" >&2; exit 2; }
 case $world in
   */*|*.yaml) world_file=$world ;;
   *) world_file=$here/config/worlds/$world.yaml ;;
@@ -41,35 +63,86 @@ world_name=$(sed -n 's/^world: *\([^ #]*\).*/\1/p' "$world_file")
 robots=$(sed -n 's/^ *- *{ *id: *\([^ ,]*\), *start: *\[ *\([^],]*\), *\([^],]*\), *\([^]]*\)\], *devices: *\[\([^]]*\)\].*/\1 \2 \3 \4 \5/p' "$world_file" |
   awk '{ d = ""; for (i = 5; i <= NF; i++) d = d $i; gsub(/ /, "", d); printf "%s %s %s %.6f %s\n", $1, $2, $3, $4 * 3.14159265358979 / 180, d }')
 [ -n "$robots" ] || { echo "sim-team.sh: $world_file lists no robots" >&2; exit 2; }
-# The monitored area: the world's area polygon as x,y;x,y;...
-area=$(sed -n 's/^area: *\[\(.*\)\] *$/\1/p' "$world_file" | tr -d ' []' | sed 's/,\([^,]*\),/,\1;/g')
+# The monitored area: the world's area polygon as "x,y x,y ..." (the console's polygon syntax).
+area=$(sed -n 's/^area: *\[\(.*\)\] *$/\1/p' "$world_file" | tr -d ' []' | sed 's/,\([^,]*\),/,\1 /g')
+# The safe zone's bounding box centre and the radius the defuser aims inside (robot files' safe_zone).
+safe=$(sed -n 's/^safe_zone: *\[\(.*\)\] *$/\1/p' "$world_file" | tr -d ' []' | tr ',' '\n' |
+  awk 'NR % 2 { x[++n] = $1; next } { y[n] = $1 } END {
+    a = x[1]; b = x[1]; c = y[1]; d = y[1]
+    for (i = 2; i <= n; i++) { if (x[i] < a) a = x[i]; if (x[i] > b) b = x[i]; if (y[i] < c) c = y[i]; if (y[i] > d) d = y[i] }
+    r = (b - a < d - c ? b - a : d - c) / 2 * 0.8; if (r > 1.0) r = 1.0
+    printf "%g %g %g\n", (a + b) / 2, (c + d) / 2, r }')
+read -r safe_x safe_y safe_r <<< "$safe"
+ieds=$(grep -c 'kind: ied' "$world_file" || true)
 patrollers=$(awk '$1 ~ /^patroller-/ && $5 ~ /camera/ {print $1}' <<< "$robots")
 dir=${CADRE_SIM_DIR:-$(mktemp -d /tmp/cadre-sim-team.XXXXXX)}
-mkdir -p "$dir"
+mkdir -p "$dir" "$dir/robots"
+rm -f "$dir/timeline.tsv" "$dir/sim.in" "$dir/sim.out"
 export CYCLONEDDS_URI="file://$here/config/cyclonedds/loopback.xml"
-domain=$(( 100 + $$ % 100 ))
-port=$(( 30000 + $$ % 1000 * 16 ))   # robot i: port + i (at most 16 robots)
-org="$here/config/organizations/ied.yaml"
+domain=${CADRE_DDS_DOMAIN:-$(( 100 + $$ % 100 ))}
+port=${CADRE_BASE_PORT:-$(( 30000 + $$ % 1000 * 16 ))}   # robot i: port + i (at most 16 robots)
+org=${CADRE_ORG:-$here/config/organizations/ied.yaml}
 pids=()
 # Also every other child (the `tail -F` of each follow pipeline outlives the rest of its pipeline).
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; pkill -P $$ 2>/dev/null || true; wait 2>/dev/null || true; }
 trap cleanup EXIT
-t0=$(date +%s)
-say() { printf '%5ss  %s\n' "$(( $(date +%s) - t0 ))" "$*"; }
-# Follows a log file, prefixing the lines that tell the story.
+t0=$(date +%s%N)
+ms() { echo $(( ($(date +%s%N) - t0) / 1000000 )); }
+# One timeline entry: "MS<TAB>SOURCE<TAB>TEXT" in timeline.tsv (real ms since the team started),
+# and a readable line on stdout (or timeline.txt with --interactive).
+# note: the same, only in timeline.tsv (what is too chatty to read live: replans, each replica's
+# copy of an object report).
+note() { printf '%s\t%s\t%s\n' "$(ms)" "$1" "$2" >> "$dir/timeline.tsv"; }
+say() {
+  local src=$1; shift
+  local t; t=$(ms)
+  printf '%s\t%s\t%s\n' "$t" "$src" "$*" >> "$dir/timeline.tsv"
+  local line; line=$(awk -v t="$t" -v s="$src" -v m="$*" 'BEGIN { printf "%6.1fs  [%s] %s", t / 1000, s, m }')
+  if $interactive; then echo "$line" >> "$dir/timeline.txt"; else echo "$line"; fi
+}
+# Follows a log file: a timeline entry per line matching PATTERN, printed unless it matches QUIET.
 follow() {
-  local name=$1 file=$2 pattern=$3
-  tail -n +1 -F "$file" 2>/dev/null | grep --line-buffered -E "$pattern" | while IFS= read -r line; do say "[$name] $line"; done &
+  local name=$1 file=$2 pattern=$3 quiet=${4:-^$}
+  tail -n +1 -F "$file" 2>/dev/null | grep --line-buffered -E "$pattern" | while IFS= read -r line; do
+    if [[ $line =~ $quiet ]]; then note "$name" "$line"; else say "$name" "$line"; fi
+  done &
   pids+=($!)
 }
 
-mkfifo "$dir/sim.in" "$dir/laptop.in"
+# The obstacle that is not on the robots' map: with the faults, the simulator gets a copy of the
+# world with a pallet across a patrol strip (the lab: the first strip, north of inert-1; sim11: the
+# first two strips), while the bridges plan on the world file itself (--map), which lacks it.
+sim_world=$world_file
+if $faults; then
+  case $world_name in
+    ied-lab) pallet="[[1.5, 8], [5.5, 8], [5.5, 8.6], [1.5, 8.6]]" ;;
+    sim11) pallet="[[3, 16], [9, 16], [9, 16.6], [3, 16.6]]" ;;
+    *) pallet="" ;;
+  esac
+  if [ -n "$pallet" ]; then
+    sim_world=$dir/world-with-pallet.yaml
+    if grep -q '^obstacles:' "$world_file"; then
+      sed "/^obstacles:/a\  - {id: pallet, polygon: $pallet, on_map: false}   # sim-team.sh: not on the robots' map" "$world_file" > "$sim_world"
+    else
+      { cat "$world_file"; echo "obstacles:"; echo "  - {id: pallet, polygon: $pallet, on_map: false}"; } > "$sim_world"
+    fi
+  fi
+fi
+
+# Robot files with this world's map and safe zone (the shipped ones name the lab's).
+for f in "$here"/config/robots/*.yaml; do
+  sed -e "s|^safe_zone:.*|safe_zone: {center: [$safe_x, $safe_y], radius: $safe_r}   # $world_name's safe zone (sim-team.sh)|" \
+      -e "s|^\( *map:\).*|\1 $world_file|" "$f" > "$dir/robots/$(basename "$f")"
+done
+
+mkfifo "$dir/sim.in"
 sleep 100000 > "$dir/sim.in" & pids+=($!)
-sleep 100000 > "$dir/laptop.in" & pids+=($!)
-"$build/robot_bridge/sim/app/cadre-sim" --world "$world_file" --run-dir "$dir/sim" \
+"$build/robot_bridge/sim/app/cadre-sim" --world "$sim_world" --run-dir "$dir/sim" --time-scale "$scale" \
   --base-port "$port" --status-ms 1000 < "$dir/sim.in" > "$dir/sim.out" 2> "$dir/sim.err" & pids+=($!)
-until grep -q '^ready' "$dir/sim.out" 2>/dev/null; do sleep 0.2; done
-say "cadre-sim: world $world_name ($(grep -c 'kind: ied' "$world_file") IEDs, $(grep -c 'kind: inert' "$world_file") inert look-alikes, $(grep -c . <<< "$robots") robots), each bridge on its map; logs in $dir"
+sim_pid=$!
+until grep -q '^ready' "$dir/sim.out" 2>/dev/null; do sleep 0.05; done
+say sim "ready: world $world_name ($ieds IEDs, $(grep -c 'kind: inert' "$world_file" || true) inert look-alikes, $(grep -c "on_map: *false" "$sim_world" || true) obstacles not on the map, $(grep -c . <<< "$robots") robots), time scale $scale; logs in $dir"
+sim() { echo "$*" > "$dir/sim.in"; }
 
 # Three replicas: one Raft cluster (r1, r2, r3), each with its own journal.
 declare -A replica_pid
@@ -78,7 +151,7 @@ for id in r1 r2 r3; do
     --journal "$dir/$id.db" --domain "$domain" 2> "$dir/$id.err" & pids+=($!)
   replica_pid[$id]=$!
   disown $!
-  follow "$id" "$dir/$id.err" 'is leader in term|no longer leader|installed a snapshot|notice (agent_lost|unassignable)'
+  follow "$id" "$dir/$id.err" 'is leader in term|no longer leader|installed a snapshot|notice |object report' '^object report|^notice'
 done
 # The replica that leads now: the one that logged the highest "is leader in term N" and still
 # runs; prints "ID TERM", or nothing when none did.
@@ -96,70 +169,118 @@ declare -A bridge_pid
 i=0
 while read -r id x y theta devs; do
   cfg=${id%-*}
-  [ -r "$here/config/robots/$cfg.yaml" ] || { echo "sim-team.sh: robot $id: no config/robots/$cfg.yaml" >&2; exit 2; }
+  [ -r "$dir/robots/$cfg.yaml" ] || { echo "sim-team.sh: robot $id: no config/robots/$cfg.yaml" >&2; exit 2; }
   devices=(--camera none --can none)
   case ",$devs," in *,camera,*) devices[1]="sim:$dir/sim/$id.camera" ;; esac
   case ",$devs," in *,trace_detector,*|*,gripper,*) devices[3]="sim:$dir/sim/$id.can" ;; esac
-  "$build/robot_bridge/app/cadre-bridge" --robot "$here/config/robots/$cfg.yaml" --org "$org" --id "$id" \
+  "$build/robot_bridge/app/cadre-bridge" --robot "$dir/robots/$cfg.yaml" --org "$org" --id "$id" \
     --map "$world_file" --base "127.0.0.1:$(( port + i ))" --start-pose "$x,$y,$theta" \
     --state-file "$dir/$id.outbox.json" --domain "$domain" "${devices[@]}" 2> "$dir/$id.err" & pids+=($!)
   bridge_pid[$id]=$!
   disown $!
-  follow "$id" "$dir/$id.err" 'started goal|stopped goal|event [0-9]+|achieved|failed|cannot|camera: object'
+  follow "$id" "$dir/$id.err" 'started goal|stopped goal|event [0-9]+|achieved|failed|cannot|replanned|recovery|possesses ' \
+    'replanned|possesses '
   i=$(( i + 1 ))
 done <<< "$robots"
-"$build/robot_bridge/test_agent/cadre-test-agent" --id laptop --types Laptop \
-  --possesses Communication=1,UserInterface=1,HumanIdentificationDisplay=1 --domain "$domain" \
-  --state-dir "$dir/state" < "$dir/laptop.in" > "$dir/laptop.out" 2> "$dir/laptop.err" & pids+=($!)
 
-until grep -q 'InteractWithUser' "$dir/laptop.out" 2>/dev/null; do sleep 0.2; done
 # The area divider counts the patrollers whose cameras work: wait (at most 20 s) until all do.
 want=$(grep -c . <<< "$patrollers" || true)
 for _ in $(seq 100); do
   n=0; for p in $patrollers; do grep -q 'SuspiciousObjectDetection=1.00' "$dir/$p.err" && n=$(( n + 1 )); done
   (( n >= want )) && break; sleep 0.2
 done
-goal=$(awk '/InteractWithUser/ {print $2; exit}' "$dir/laptop.out")
-say "operator: monitor the area $area"
-echo "event monitor $goal area=$area" > "$dir/laptop.in"
+# The operator: cadre-console --script as the laptop agent (InteractWithUser, HumanIdentification,
+# AreaDivider): it waits for the InteractWithUser goal, tasks the team and stays on line.
+# With the faults: once the black camera sees again, the operator asks for a full reorganization
+# (the service does not hand a recovered patroller its areas back by itself).
+reorg_at=""
+if $faults; then reorg_at=$(awk -v s="$scale" 'BEGIN { printf "%d", 80 * 1000 / s }'); fi
+{
+  echo "# The operator of sim-team.sh: task the team with the world's area, then stay (the laptop agent)."
+  echo "wait InteractWithUser 1"
+  echo "monitor $area"
+  if [ -n "$reorg_at" ]; then echo "sleep $reorg_at"; echo "reorganize full"; fi
+  for _ in $(seq 144); do echo "sleep 600000"; done
+} > "$dir/operator.script"
+"$build/operator_console/app/cadre-console" --agent --id laptop --domain "$domain" --wait-ms 60000 \
+  --script "$dir/operator.script" > "$dir/operator.out" 2> "$dir/operator.err" & pids+=($!)
+operator_pid=$!
+until grep -q "applied .*'monitor" "$dir/operator.out" 2>/dev/null; do
+  kill -0 $operator_pid 2>/dev/null || { say operator "cadre-console ended: $(cat "$dir/operator.err")"; exit 1; }
+  sleep 0.1
+done
+say operator "monitor $area (cadre-console --script $dir/operator.script)"
+t_monitor=$(ms)
+if [ -n "$reorg_at" ]; then
+  # The console prints "applied #N 'reorganize full'" when the service took it.
+  ( tail -n +1 -F "$dir/operator.out" 2>/dev/null | grep --line-buffered -E "applied .*'reorganize" |
+      while IFS= read -r line; do say operator "reorganize full (after the camera is back)"; done ) & pids+=($!)
+fi
 
-# The operator's console in batch mode shows the team's state now and then.
-console() {
-  echo "----- cadre-console --exec \"$1\" -----"
-  "$build/operator_console/app/cadre-console" --domain "$domain" --wait-ms 3000 --exec "$1" || true
-  echo "-----"
-}
-killed_patroller=false killed_primary=false shown=false
-while (( $(date +%s) - t0 < seconds )); do
-  sleep 1
-  elapsed=$(( $(date +%s) - t0 ))
-  if ! $shown && (( elapsed >= seconds / 4 )); then console "assignments; map"; shown=true; fi
-  if ! $killed_patroller && (( elapsed >= seconds / 3 )); then
-    say "fault: kill -9 patroller-2's bridge"; kill -9 "${bridge_pid[patroller-2]}"; killed_patroller=true
-  fi
-  if ! $killed_primary && (( elapsed >= seconds / 2 )); then
-    id="" term=""
-    read -r id term < <(leader) || true
-    if [ -n "$id" ]; then
-      say "fault: kill -9 the leader replica $id (term $term)"; kill -9 "${replica_pid[$id]}"
-    else
-      say "fault: no leader to kill"
+# The faults, at simulated seconds after the monitor.
+blackout=${patrollers#*$'\n'}; blackout=${blackout#*$'\n'}; blackout=${blackout%%$'\n'*}   # the third patroller
+victim=patroller-2
+schedule=()
+if $faults; then
+  schedule=("20 blackout" "45 kill-patroller" "70 unblackout" "90 kill-leader")
+fi
+interactive_pid=""
+if $interactive; then
+  echo "The team runs (time scale $scale); its timeline: $dir/timeline.txt. 'quit' ends it all."
+  "$build/operator_console/app/cadre-console" --no-agent --domain "$domain" </dev/tty >/dev/tty 2>&1 & interactive_pid=$!
+fi
+done_all=false
+next=0
+while (( $(ms) < seconds * 1000 )); do
+  sleep 0.2
+  if [ -n "$interactive_pid" ] && ! kill -0 "$interactive_pid" 2>/dev/null; then break; fi
+  sim_elapsed=$(awk -v t="$(ms)" -v m="$t_monitor" -v s="$scale" 'BEGIN { printf "%d", (t - m) * s / 1000 }')
+  if (( next < ${#schedule[@]} )); then
+    read -r at what <<< "${schedule[$next]}"
+    if (( sim_elapsed >= at )); then
+      next=$(( next + 1 ))
+      case $what in
+        blackout) [ -n "$blackout" ] && say fault "blackout: $blackout's camera is black"; sim "blackout $blackout" ;;
+        unblackout) [ -n "$blackout" ] && say fault "unblackout: $blackout's camera sees again"; sim "unblackout $blackout" ;;
+        kill-patroller)
+          if [ -n "${bridge_pid[$victim]:-}" ]; then say fault "kill -9 $victim's bridge"; kill -9 "${bridge_pid[$victim]}"; fi ;;
+        kill-leader)
+          id="" term=""
+          read -r id term < <(leader) || true
+          if [ -n "$id" ]; then say fault "kill -9 the leader replica $id (term $term)"; kill -9 "${replica_pid[$id]}"
+          else say fault "no leader to kill"; fi ;;
+      esac
     fi
-    killed_primary=true
   fi
-  if grep -q '"state":"disposed"' <(tail -n 1 "$dir/sim.out"); then say "an IED is in the safe zone"; break; fi
+  last=$(tail -n 1 "$dir/sim.out")
+  n=$(grep -o '"kind":"ied","state":"disposed"' <<< "$last" | grep -c . || true)
+  if [ -z "$interactive_pid" ] && (( n >= ieds )); then say sim "every IED ($ieds) is disposed in the safe zone"; done_all=true; break; fi
 done
-# What each bridge costs: CPU time over its life, and its resident memory now.
+$done_all || [ -n "$interactive_pid" ] || say sim "not every IED disposed within $seconds s"
+[ -z "$interactive_pid" ] || wait "$interactive_pid" || true
+# What each process costs: CPU time over its life, and its resident memory (peak and now).
 hz=$(getconf CLK_TCK)
-for id in "${!bridge_pid[@]}"; do
-  pid=${bridge_pid[$id]}
-  [ -r "/proc/$pid/stat" ] || continue
+cost() {
+  local name=$1 pid=$2 st
+  [ -r "/proc/$pid/stat" ] || return 0
   read -r -a st < <(sed 's/^.*) //' "/proc/$pid/stat")
-  cpu=$(( (st[11] + st[12]) * 1000 / hz ))
-  life=$(( ( $(cut -d' ' -f1 /proc/uptime | tr -d .) * 10 ) - st[19] * 1000 / hz ))
-  rss=$(awk '/VmRSS/ {print $2}' "/proc/$pid/status")
-  say "cost: $id CPU $(( cpu * 100 / (life > 0 ? life : 1) ))% of a core over $(( life / 1000 )) s, RSS $(( rss / 1024 )) MB"
-done
-last=$(tail -n 1 "$dir/sim.out")
-say "end: $(grep -o '"id":"ied-[0-9]*","kind":"ied","state":"[a-z_]*"' <<< "$last" | sed 's/"id":"\([^"]*\)","kind":"ied","state":"\([^"]*\)"/\1 \2/' | paste -sd, -)"
-console "assignments; goals"
+  local cpu=$(( (st[11] + st[12]) * 1000 / hz ))
+  local life=$(( $(awk '{ printf "%d", $1 * 1000 }' /proc/uptime) - st[19] * 1000 / hz ))
+  local rss hwm
+  rss=$(awk '/VmRSS/ {print $2}' "/proc/$pid/status"); hwm=$(awk '/VmHWM/ {print $2}' "/proc/$pid/status")
+  printf '%s\t%s\t%s\t%s\t%s\n' "$name" "$cpu" "$life" "$rss" "$hwm" >> "$dir/cost.tsv"
+}
+rm -f "$dir/cost.tsv"
+for id in "${!bridge_pid[@]}"; do cost "$id" "${bridge_pid[$id]}"; done
+for id in r1 r2 r3; do cost "$id" "${replica_pid[$id]}"; done
+cost cadre-sim "$sim_pid"
+cost operator "$operator_pid"
+# The service's goals and objects as the console sees them, for the report.
+"$build/operator_console/app/cadre-console" --domain "$domain" --wait-ms 10000 --json \
+  --exec "goals; objects; assignments" > "$dir/views.jsonl" 2> "$dir/views.err" || true
+report=("$build/robot_bridge/sim/app/cadre-mission-report" --world "$sim_world" --run-dir "$dir" --time-scale "$scale")
+[ -z "$report_json" ] || report+=(--summary-json "$report_json")
+[ -z "$jsonl" ] || report+=(--jsonl "$jsonl")
+[ -z "$png" ] || report+=(--png "$png")
+"${report[@]}" || true
+$done_all || [ -n "$interactive_pid" ]

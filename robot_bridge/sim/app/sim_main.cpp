@@ -24,11 +24,14 @@ int main(int argc, char** argv) {
       "stdin, one command a line, each answered 'ok ...' or 'error ...' on stdout: kill|revive ROBOT,\n"
       "stall|unstall ROBOT, silence|unsilence ROBOT trace|gripper, blackout|unblackout ROBOT,\n"
       "cut|uncut ROBOT, status, quit. The first stdout line is 'ready {json}' with every endpoint.\n"
+      "--time-scale S runs the world S times faster than real time (SIP period, watchdog, motion, camera\n"
+      "rate, --tick-ms and --status-ms are simulated time), as Gazebo's real-time factor.\n"
       "Exit: 0 on quit, SIGTERM or SIGINT; 1 if a socket cannot be opened; 2 on a bad flag or world file."};
   std::string world_file;
   ServerConfig cfg;
   int tick_ms = 20;
   int status_ms = 0;
+  double time_scale = 1.0;
   app.add_option("--world", world_file, "world file (config/worlds/*.yaml)")->required();
   app.add_option("--run-dir", cfg.run_dir, "directory for the Unix sockets")->capture_default_str();
   app.add_option("--base-port", cfg.base_port, "TCP port of robot 0; robot i uses base-port + i")
@@ -36,6 +39,8 @@ int main(int argc, char** argv) {
   app.add_option("--tick-ms", tick_ms, "simulation step, ms")->capture_default_str()->check(CLI::Range(1, 1000));
   app.add_option("--status-ms", status_ms, "print a status JSON line this often, ms (0 = never)")
       ->capture_default_str()->check(CLI::Range(0, 3'600'000));
+  app.add_option("--time-scale", time_scale, "simulated seconds per real second (1: real time)")
+      ->capture_default_str()->check(CLI::Range(0.1, 10.0));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -46,6 +51,7 @@ int main(int argc, char** argv) {
   }
   cfg.tick = std::chrono::milliseconds(tick_ms);
   cfg.status_period = std::chrono::milliseconds(status_ms);
+  cfg.time_scale = time_scale;
 
   auto spec = load_world_file(world_file);
   if (!spec) {
@@ -53,7 +59,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cadre-sim: %s\n", m.substr(0, m.find('\n')).c_str());
     return 2;
   }
-  World world(std::move(*spec), Clock::now());
+  World world(std::move(*spec), Clock::now());   // t0 below is taken after: scaled time never precedes it
   auto server = SimServer::create(world, cfg);
   if (!server) {
     std::fprintf(stderr, "cadre-sim: %s\n", server.error().message.c_str());
@@ -64,5 +70,10 @@ int main(int argc, char** argv) {
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);
   std::signal(SIGPIPE, SIG_IGN);
-  return (*server)->run(STDIN_FILENO, stdout, g_stop, [] { return Clock::now(); });
+  // Simulated time: t0 + (real time since t0) * time_scale.
+  const TimePoint t0 = Clock::now();
+  return (*server)->run(STDIN_FILENO, stdout, g_stop, [t0, time_scale] {
+    const auto real = std::chrono::duration<double, std::nano>(Clock::now() - t0);
+    return t0 + std::chrono::duration_cast<Clock::duration>(real * time_scale);
+  });
 }

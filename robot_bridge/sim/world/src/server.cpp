@@ -337,7 +337,11 @@ int SimServer::run(int in_fd, std::FILE* out, const volatile std::sig_atomic_t& 
       impl_->world->step(clock());
       continue;
     }
-    const auto left = due - clock();
+    // `left` is simulated time; poll() waits real time: time_scale simulated seconds per real one.
+    const auto left_sim = due - clock();
+    const auto left = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double, std::nano>(static_cast<double>(
+            std::chrono::duration_cast<std::chrono::nanoseconds>(left_sim).count()) / impl_->config.time_scale));
     auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(left);
     if (wait < left) wait += std::chrono::milliseconds{1};   // round up: never wake before it
     if (wait.count() < 0) wait = std::chrono::milliseconds{0};

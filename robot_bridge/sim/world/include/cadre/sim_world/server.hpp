@@ -42,6 +42,9 @@ struct ServerConfig {
   std::chrono::milliseconds tick{20};
   std::chrono::milliseconds status_period{0};   // 0: no periodic status
   int jpeg_quality = 85;
+  // Simulated seconds per real second of the clock run() is given (cadre-sim --time-scale): tick,
+  // status_period and the World's own periods are simulated time; only poll()'s wait is real.
+  double time_scale = 1.0;
 };
 
 struct RobotEndpoints {
