@@ -17,6 +17,8 @@ cadre_add_library(NAME bridge_core
     src/grid_planner.cpp
     src/avoidance.cpp
     src/navigator.cpp
+    src/detection_confirm.cpp
+    src/pose_history.cpp
   PUBLIC_DEPS cadre::common cadre::reorg_core Eigen3::Eigen
   PRIVATE_DEPS cadre::reorg_config yaml-cpp)
 target_include_directories(cadre_bridge_core PRIVATE ${PROJECT_SOURCE_DIR}/services/reorg/config/src)

@@ -8,6 +8,7 @@ cadre_add_test(NAME bridge_core_test
        ${CMAKE_CURRENT_LIST_DIR}/bridge_core_config_test.cpp
        ${CMAKE_CURRENT_LIST_DIR}/bridge_core_outbox_test.cpp
        ${CMAKE_CURRENT_LIST_DIR}/bridge_core_sender_test.cpp
+       ${CMAKE_CURRENT_LIST_DIR}/bridge_core_objects_test.cpp
   DEPS cadre::bridge_core cadre::reorg_config nlohmann_json::nlohmann_json
   LABELS unit)
 # cadre-bridge and cadre-test-agent refuse a state folder they cannot use, or a state file another

@@ -2,8 +2,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
+#include <mutex>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -14,8 +16,10 @@
 #include "cadre/arcos/transport.hpp"
 #include "cadre/bridge/nav_map.hpp"
 #include "cadre/bridge_app/base_link.hpp"
+#include "cadre/bridge/detection_confirm.hpp"
 #include "cadre/bridge/health.hpp"
 #include "cadre/bridge/outbox.hpp"
+#include "cadre/bridge/pose_history.hpp"
 #include "cadre/bridge/robot_config.hpp"
 #include "cadre/bridge/role_control.hpp"
 #include "cadre/bridge_dds/agent_link.hpp"
@@ -60,6 +64,71 @@ wire::ObjectClass class_of(const std::string& status) {
   return wire::ObjectClass::kSuspicious;  // suspicious, uncertain (pending), disposed (an IED gone)
 }
 
+// A frame source read on a thread of its own. cadre-sim's camera socket (and a V4L2 device) block
+// in next() until the next frame: read on the loop's thread they held the loop for up to a frame
+// period, so the pose the loop had read before the wait was up to 0.3 s older than the frame (the
+// dispose world's IED was reported 1.15 m off). Here the thread waits, and stamps each read when
+// it returns: for a live source that is when the frame arrived, its capture time to within the
+// sender's encoding. One read at a time: the thread reads the next only once take() has the last
+// (a video file is still read one frame per tick). The destructor waits for a next() in progress
+// (at most the source's timeout, 1 s for cadre-sim).
+class CameraReader {
+ public:
+  struct Read {
+    Result<std::optional<camera::Frame>> frame;
+    TimePoint stamp;
+  };
+  explicit CameraReader(std::unique_ptr<camera::FrameSource> source)
+      : source_(std::move(source)), thread_([this] { run(); }) {}
+  ~CameraReader() {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+  CameraReader(const CameraReader&) = delete;
+  CameraReader& operator=(const CameraReader&) = delete;
+
+  // The read the thread has finished, if any; it then starts the next.
+  [[nodiscard]] std::optional<Read> take() {
+    std::optional<Read> out;
+    {
+      std::lock_guard lock(mutex_);
+      out.swap(slot_);
+    }
+    if (out) wake_.notify_all();
+    return out;
+  }
+
+ private:
+  void run() {
+    for (;;) {
+      {
+        std::unique_lock lock(mutex_);
+        wake_.wait(lock, [this] { return stop_ || !slot_; });
+        if (stop_) return;
+      }
+      auto frame = source_->next();
+      const TimePoint stamp = bridge::Clock::now();
+      std::lock_guard lock(mutex_);
+      slot_.emplace(Read{std::move(frame), stamp});
+    }
+  }
+
+  std::unique_ptr<camera::FrameSource> source_;   // only the thread touches it after construction
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::optional<Read> slot_;
+  bool stop_ = false;
+  std::thread thread_;   // last: started once the members above exist
+};
+
+// How long a frame waits for the odometry sample after its capture before it is placed from the
+// newest pose there is (a base that stopped sending SIPs).
+constexpr std::chrono::milliseconds kFramePoseWait{500};
+
 }  // namespace
 
 struct Bridge::Impl {
@@ -70,7 +139,7 @@ struct Bridge::Impl {
   std::optional<BaseLink> base_link;
   std::unique_ptr<can::FrameStream> can_stream;
   std::optional<can::PayloadBus> bus;
-  std::unique_ptr<camera::FrameSource> camera_source;
+  std::unique_ptr<CameraReader> camera_source;
   std::optional<camera::SuspiciousObjectDetector> detector;
   camera::CameraHealth camera_health;
   std::optional<bridge::HealthModel> health;
@@ -79,7 +148,19 @@ struct Bridge::Impl {
   std::optional<bridge::Outbox> outbox;
 
   Eigen::Vector3d start = Eigen::Vector3d::Zero();
+  // The odometry's world poses by the time their SIP was read (one sample per new SIP).
+  bridge::PoseHistory poses;
+  std::uint64_t sips_seen = 0;
+  // A frame's detections and capture time, waiting for the odometry sample after it.
+  struct PendingFrame {
+    std::vector<bridge::Detection> detections;
+    TimePoint captured;
+  };
+  std::optional<PendingFrame> pending_frame;
+  // The latest placed frame's detections, its number (from 1; 0: none yet) and the pose at its capture.
   std::vector<bridge::Detection> detections;
+  std::uint64_t camera_frame = 0;
+  Eigen::Vector3d frame_pose = Eigen::Vector3d::Zero();
   std::optional<bridge::TraceSample> trace;
   bridge::GripperPhase gripper = bridge::GripperPhase::kUnknown;
   std::map<std::uint64_t, bridge_dds::HeldGoal> held;
@@ -101,6 +182,7 @@ struct Bridge::Impl {
   TimePoint next_reopen{};
   Eigen::Vector3d world_pose() const;
   void read_camera(TimePoint now);
+  void place_frame(TimePoint now, bool force);
   void read_bus(TimePoint now);
   bridge::HealthReadings readings(TimePoint now) const;
   Result<void> act(const bridge::TickOutput& out, TimePoint now);
@@ -171,7 +253,7 @@ void Bridge::Impl::reopen_payloads(TimePoint now) {
                                               kReopenEvery.count()));
     } else {
       last_camera_error.clear();
-      camera_source = std::move(*src);
+      camera_source = std::make_unique<CameraReader>(std::move(*src));
       log(fmt::format("camera {}: open", spec));
     }
   }
@@ -184,20 +266,43 @@ Eigen::Vector3d Bridge::Impl::world_pose() const {
 
 void Bridge::Impl::read_camera(TimePoint now) {
   if (!camera_source) return;
-  auto frame = camera_source->next();
-  const auto stamp = std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch());
-  if (!frame) {
+  auto read = camera_source->take();
+  if (!read) return;  // the reader is still waiting for the source
+  const auto stamp = std::chrono::duration_cast<std::chrono::nanoseconds>(read->stamp.time_since_epoch());
+  if (!read->frame) {
     camera_health.observe_error(stamp);
     return;
   }
-  if (!frame->has_value()) return;  // none ready
-  camera::Frame f = std::move(**frame);
+  if (!read->frame->has_value()) return;  // none ready (a file's end)
+  camera::Frame f = std::move(**read->frame);
   f.stamp = stamp;
   camera_health.observe(f);
-  detections.clear();
   auto found = detector->detect(f.image);
-  if (!found) return;
-  for (const auto& d : *found) detections.push_back({d.bearing_rad, d.range_m, d.confidence});
+  if (!found) return;  // not a frame the roles see (neither a sighting nor a miss)
+  if (pending_frame) place_frame(now, true);  // a camera faster than the SIPs: the older goes now
+  PendingFrame p{{}, read->stamp};
+  for (const auto& d : *found) p.detections.push_back({d.bearing_rad, d.range_m, d.confidence});
+  pending_frame = std::move(p);
+}
+
+// The pending frame gets the pose at its capture time, interpolated between the SIPs around it,
+// once the SIP after it has been read (at most a SIP period later); without a base, the start
+// pose; past kFramePoseWait (or forced), the newest pose there is.
+void Bridge::Impl::place_frame(TimePoint now, bool force) {
+  if (!pending_frame) return;
+  std::optional<Eigen::Vector3d> pose;
+  if (!base) {
+    pose = world_pose();
+  } else if (auto p = poses.at(pending_frame->captured)) {
+    pose = *p;
+  } else if (force || now - pending_frame->captured > kFramePoseWait) {
+    pose = world_pose();
+  }
+  if (!pose) return;
+  detections = std::move(pending_frame->detections);
+  pending_frame.reset();
+  ++camera_frame;
+  frame_pose = *pose;
 }
 
 void Bridge::Impl::read_bus(TimePoint now) {
@@ -307,10 +412,15 @@ Result<void> Bridge::Impl::step(TimePoint now) {
   if (base) {
     base->step(now);
     for (const auto& line : base_link->update(base->state(), base->connection(), base->take_events())) log(line);
+    if (base->state().sips != sips_seen) {  // a new SIP: its pose, stamped when it was read
+      sips_seen = base->state().sips;
+      (void)poses.record(now, world_pose());
+    }
   }
   reopen_payloads(now);
   read_bus(now);
   read_camera(now);
+  place_frame(now, false);
   auto u = link->poll(to_ms(now));
   if (!u) return std::unexpected(u.error());
   for (const auto& e : u->errors) log(e);
@@ -337,6 +447,8 @@ Result<void> Bridge::Impl::step(TimePoint now) {
   p.pose = world_pose();
   if (base) p.ranges = BaseLink::sensing(base->state(), now, config.navigation.avoid.sonar_max_age_s);
   p.detections = detections;
+  p.camera_frame = camera_frame;
+  p.frame_pose = frame_pose;
   if (config.devices.camera) p.camera_mount = config.devices.camera->mount;
   p.trace = trace;
   p.gripper = gripper;
@@ -347,7 +459,6 @@ Result<void> Bridge::Impl::step(TimePoint now) {
   const bridge::TickOutput out = rcc->tick(now, p);
   for (const auto& [goal, line] : out.log) log(fmt::format("goal {}: {}", goal.value, line));
   if (auto ok = act(out, now); !ok) return ok;
-  detections.clear();  // each frame's detections are seen once
 
   if (auto changed = health->update(readings(now))) {
     possesses.clear();
@@ -435,9 +546,10 @@ Result<std::unique_ptr<Bridge>> Bridge::create(BridgeOptions options) {
   impl->link = std::move(*link);
 
   impl->health.emplace(impl->config);
-  // Object ids unique to this run of this robot: "<id>.<start time in ms>-<n>".
-  const auto t0 = to_ms(bridge::Clock::now());
-  impl->rcc.emplace(bridge::RoleControl::from_config(impl->config, fmt::format("{}.{}", id, t0)));
+  // Object ids unique to this run of this robot: "<id>.<start time, UTC ms>-<n>", one counter for
+  // all its role instances (the steady clock's ms restart with the machine: not unique).
+  const auto t0 = std::chrono::duration_cast<milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  impl->rcc.emplace(bridge::RoleControl::from_config(impl->config, bridge::ObjectIds::run_prefix(id, t0)));
   if (auto ok = impl->open_devices(bridge::Clock::now()); !ok) return std::unexpected(ok.error());
   impl->log(fmt::format("bridge {} ({}) up: base {}, CAN {}, camera {}; outbox {} (incarnation {}, next seq {})",
                         id, fmt::join(types, ","), impl->base ? "yes" : "no", impl->bus ? "yes" : "no",

@@ -20,10 +20,11 @@ RoleControl::RoleControl(Factory factory, std::size_t max_steps_per_tick)
     : factory_(std::move(factory)), max_steps_(max_steps_per_tick) {}
 
 RoleControl::Factory RoleControl::from_config(const RobotConfig& config, std::string object_prefix) {
-  return [config, prefix = std::move(object_prefix)](const reorg::RoleId& role) -> std::optional<Slot> {
+  // One id counter for every role instance this factory makes (ObjectIds copies share it).
+  return [config, ids = ObjectIds{std::move(object_prefix)}](const reorg::RoleId& role) -> std::optional<Slot> {
     auto rate = config.rate_hz(role);
     if (!rate) return std::nullopt;
-    auto b = make_behaviour(role, config, prefix);
+    auto b = make_behaviour(role, config, ids);
     if (!b) return std::nullopt;
     return Slot{std::move(b), *rate};
   };

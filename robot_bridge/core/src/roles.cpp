@@ -77,8 +77,14 @@ Eigen::Vector2d detection_position(const Eigen::Vector3d& pose, const Eigen::Vec
 
 // --- Patroller -------------------------------------------------------------------------------
 
+Patroller::Patroller(PatrollerParams params, ObjectIds ids, NavigationParams nav)
+    : params_(params),
+      ids_(std::move(ids)),
+      nav_(std::move(nav), params.follower),
+      confirm_(ConfirmParams{params.confirm_frames, params.confirm_hits, params.confirm_gate}) {}
+
 Patroller::Patroller(PatrollerParams params, std::string object_prefix, NavigationParams nav)
-    : params_(params), object_prefix_(std::move(object_prefix)), nav_(std::move(nav), params.follower) {}
+    : Patroller(params, ObjectIds{std::move(object_prefix)}, std::move(nav)) {}
 
 Result<void> Patroller::start(const reorg::Params& goal_params, TimePoint /*now*/) {
   auto id = string_param(goal_params, "area_id");
@@ -90,22 +96,57 @@ Result<void> Patroller::start(const reorg::Params& goal_params, TimePoint /*now*
   coverage_ = coverage_path(area_, params_.sweep_width);
   planned_ = false;
   passes_ = 0;
+  confirm_.clear();
+  last_frame_.reset();
   return {};
+}
+
+bool Patroller::on_map_obstacle(const Eigen::Vector2d& at, Actions& a) {
+  const auto& map = nav_.params().map;
+  if (!map) return false;
+  for (const auto& o : map->obstacles) {
+    if (!contains(o.polygon, at) && distance_to_boundary(o.polygon, at) > params_.obstacle_margin) continue;
+    if (std::find(obstacles_logged_.begin(), obstacles_logged_.end(), o.id) == obstacles_logged_.end()) {
+      obstacles_logged_.push_back(o.id);
+      a.log.push_back(fmt::format("camera: a detection at ({:.2f}, {:.2f}) is on the map's obstacle '{}': not "
+                                  "suspicious (not logged again)",
+                                  at.x(), at.y(), o.id));
+    }
+    return true;
+  }
+  return false;
 }
 
 Actions Patroller::step(TimePoint now, const Perception& perception) {
   Actions a;
-  for (const auto& d : perception.detections) {
-    if (d.confidence < params_.min_confidence || d.range_m > params_.max_range || d.range_m < 0.0) continue;
-    const Eigen::Vector2d at = detection_position(perception.pose, perception.camera_mount, d);
-    if (params_.only_in_area && !contains(area_, at)) continue;
+  const bool new_frame =
+      !perception.camera_frame || (*perception.camera_frame > 0 && (!last_frame_ || *perception.camera_frame != *last_frame_));
+  if (perception.camera_frame) last_frame_ = *perception.camera_frame;
+  auto known = [&](const Eigen::Vector2d& at) {
     auto near = [&](const KnownObject& k) { return (k.position - at).norm() <= params_.dedupe_radius; };
-    if (std::any_of(reported_.begin(), reported_.end(), near)) continue;
-    if (std::any_of(perception.known_objects.begin(), perception.known_objects.end(), near)) continue;
-    KnownObject obj{fmt::format("{}-{}", object_prefix_, next_object_++), at};
-    a.events.push_back(object_event("identify", obj.id, at));
-    a.notes.push_back({obj.id, at, "suspicious"});
-    reported_.push_back(std::move(obj));
+    return std::any_of(reported_.begin(), reported_.end(), near) ||
+           std::any_of(perception.known_objects.begin(), perception.known_objects.end(), near);
+  };
+  if (new_frame) {
+    const Eigen::Vector3d& seen_from = perception.frame_pose ? *perception.frame_pose : perception.pose;
+    std::vector<Eigen::Vector2d> candidates;
+    for (const auto& d : perception.detections) {
+      if (d.confidence < params_.min_confidence || d.range_m > params_.max_range || d.range_m < 0.0) continue;
+      const Eigen::Vector2d at = detection_position(seen_from, perception.camera_mount, d);
+      if (params_.only_in_area && !contains(area_, at)) continue;
+      if (on_map_obstacle(at, a) || known(at)) continue;
+      candidates.push_back(at);
+    }
+    for (const ConfirmedDetection& c : confirm_.frame(candidates)) {
+      if (known(c.mean) || on_map_obstacle(c.mean, a)) continue;
+      KnownObject obj{ids_.next(), c.mean};
+      a.events.push_back(object_event("identify", obj.id, c.mean));
+      a.notes.push_back({.object = obj.id, .position = c.mean, .status = "suspicious", .sigma_m = c.sigma_m});
+      a.log.push_back(fmt::format("camera: object {} at ({:.2f}, {:.2f}) sigma {:.2f} m (rms {:.2f}, max {:.2f} m), "
+                                  "seen in {} of the last {} frames",
+                                  obj.id, c.mean.x(), c.mean.y(), c.sigma_m, c.spread_m, c.max_dev_m, c.hits, c.window));
+      reported_.push_back(std::move(obj));
+    }
   }
   if (!planned_) {
     nav_.follow(coverage_, perception.pose.head<2>(), now);
@@ -113,7 +154,7 @@ Actions Patroller::step(TimePoint now, const Perception& perception) {
   }
   NavStep s = nav_.step(now, perception);
   a.velocity = s.velocity;
-  a.log = std::move(s.notes);
+  for (auto& note : s.notes) a.log.push_back(std::move(note));
   if (s.status != NavStatus::kDriving) {
     ++passes_;
     if (!params_.repeat) {
@@ -472,10 +513,10 @@ void AreaDivider::stop(TimePoint /*now*/) { done_ = true; }
 // --- factory --------------------------------------------------------------------------------
 
 std::unique_ptr<RoleBehaviour> make_behaviour(const reorg::RoleId& role, const RobotConfig& config,
-                                              const std::string& object_prefix) {
+                                              const ObjectIds& ids) {
   const std::string& r = role.value();
   const NavigationParams& nav = config.navigation;
-  if (r == kPatroller && config.patroller) return std::make_unique<Patroller>(*config.patroller, object_prefix, nav);
+  if (r == kPatroller && config.patroller) return std::make_unique<Patroller>(*config.patroller, ids, nav);
   if (r == kMachineIdentifier && config.identifier) {
     return std::make_unique<MachineIdentifier>(*config.identifier, nav);
   }

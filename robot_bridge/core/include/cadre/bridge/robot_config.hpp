@@ -90,6 +90,10 @@ struct PatrollerParams {
   double min_confidence = 0.5;       // detections below are ignored
   double max_range = 8.0;            // m: detections farther are ignored
   bool only_in_area = true;          // report only objects inside the assigned area
+  int confirm_frames = 5;            // a detection is reported once seen in confirm_hits of the
+  int confirm_hits = 3;              //   last confirm_frames camera frames ...
+  double confirm_gate = 0.5;         //   ... within this (m) of its track's mean (detection_confirm.hpp)
+  double obstacle_margin = 0.5;      // m: detections on or this close to an obstacle of the map are not suspicious
   bool repeat = true;                // patrol again after each pass (PatrolArea is never "achieved")
 };
 

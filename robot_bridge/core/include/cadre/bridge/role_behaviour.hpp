@@ -70,6 +70,12 @@ struct KnownObject {
 struct Perception {
   Eigen::Vector3d pose = Eigen::Vector3d::Zero();  // x, y (m), theta (rad), world frame
   std::vector<Detection> detections;               // from the latest camera frame
+  // That frame's number (1, 2, ... per camera; 0: no frame yet) and the robot's pose when it was
+  // captured (cadre-bridge: interpolated between the odometry samples around the frame's capture
+  // time, pose_history.hpp): a role takes each frame once. Unset: `detections` are a new frame at
+  // every step, seen from `pose`.
+  std::optional<std::uint64_t> camera_frame;
+  std::optional<Eigen::Vector3d> frame_pose;
   Eigen::Vector3d camera_mount = Eigen::Vector3d::Zero();  // camera x, y, yaw in the robot frame
   std::optional<TraceSample> trace;                // the latest reading
   GripperPhase gripper = GripperPhase::kUnknown;
@@ -94,6 +100,7 @@ struct ObjectNote {
   std::string object;
   Eigen::Vector2d position = Eigen::Vector2d::Zero();
   std::string status;
+  double sigma_m = 0.0;   // the position's uncertainty (1 sigma along its major axis, m); 0: not estimated
 };
 
 enum class Outcome { kRunning, kAchieved, kFailed };

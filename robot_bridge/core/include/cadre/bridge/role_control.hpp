@@ -109,7 +109,8 @@ class RoleControl {
   using Factory = std::function<std::optional<Slot>(const reorg::RoleId&)>;
 
   explicit RoleControl(Factory factory, std::size_t max_steps_per_tick = 0);
-  // make_behaviour() with the config's rates.
+  // make_behaviour() with the config's rates; object ids "<object_prefix>-<n>" with one counter for
+  // every role instance the factory (and its copies) makes.
   [[nodiscard]] static Factory from_config(const RobotConfig& config, std::string object_prefix);
 
   AssignmentChanges set_assignments(const std::vector<RoleAssignment>& assignments, TimePoint now);

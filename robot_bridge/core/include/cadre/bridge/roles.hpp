@@ -1,14 +1,19 @@
 // The IED organization's robot role behaviours (config/organizations/ied.yaml, paper section 3.2).
 //
-//   auto b = make_behaviour(RoleId{"Patroller"}, cfg, "patroller-1.7");   // nullptr: not played here
+//   ObjectIds ids{"patroller-1.1766000000000"};   // one per bridge run, shared by its roles
+//   auto b = make_behaviour(RoleId{"Patroller"}, cfg, ids);   // nullptr: not played here
 //
 // Patroller (PatrolArea{area_id, area}): walks a boustrophedon coverage path over its area
-//   (geometry.hpp) with pure pursuit; for each confident detection it computes the object's world
-//   position from pose, camera mount, bearing and range and raises
-//   identify{object, position} once per object (a detection within dedupe_radius of an object it
-//   or anyone else already reported is that object; with only_in_area, objects outside its area
-//   are left to that area's patroller). After a pass it starts again and yields the base to a
-//   role of equal priority (repeat), or reports achieved (repeat: false).
+//   (geometry.hpp) with pure pursuit; for each confident detection of a camera frame it computes
+//   the object's world position from the frame's pose, camera mount, bearing and range. Left out:
+//   detections on or within obstacle_margin of an obstacle of the known map (the map's things are
+//   not suspicious; logged once per obstacle), within dedupe_radius of an object it or anyone else
+//   already reported (that object), and, with only_in_area, outside its area (left to that
+//   area's patroller). The rest are confirmed over frames (detection_confirm.hpp: confirm_hits of
+//   the last confirm_frames within confirm_gate); a confirmed one raises identify{object, position}
+//   once, at the mean of its confirming positions, and logs that mean with their spread. After a
+//   pass it starts again and yields the base to a role of equal priority (repeat), or reports
+//   achieved (repeat: false). What it reported stays reported across passes (not across goals).
 // MachineIdentifier (MachineIdentification{object, position}): drives to `standoff` from the
 //   object, holds still, takes `samples` trace readings and decides on their means:
 //     confidence >= min_confidence and concentration >= defuse_ppb  -> raise defuse, achieved
@@ -30,8 +35,10 @@
 //   fails the identifier's or defuser's goal with the navigator's reason, so the organization
 //   reorganizes instead of waiting; a patrol skips the stretch it cannot reach. The navigator's
 //   notes go to Actions::log.
-// Object ids are "<object_prefix>-<n>", n from 1: a bridge passes a prefix unique to this run of
-// this robot (its agent id and outbox sequence at start, say) so ids never repeat.
+// Object ids come from an ObjectIds (detection_confirm.hpp): "<prefix>-<n>" with one counter for
+// every role instance given copies of it (make_behaviour's), so two patrol goals of one bridge never
+// reuse an id; the bridge's prefix is "<agent id>.<start time, UTC ms>" (unique across restarts).
+// A Patroller given a plain prefix string has a counter of its own.
 // Determinism: the same inputs give the same actions. Thread-safety: none (one owner).
 #pragma once
 
@@ -39,6 +46,7 @@
 #include <string>
 #include <vector>
 
+#include "cadre/bridge/detection_confirm.hpp"
 #include "cadre/bridge/geometry.hpp"
 #include "cadre/bridge/navigator.hpp"
 #include "cadre/bridge/path_follower.hpp"
@@ -53,6 +61,7 @@ namespace cadre::bridge {
 
 class Patroller final : public RoleBehaviour {
  public:
+  Patroller(PatrollerParams params, ObjectIds ids, NavigationParams nav = {});
   Patroller(PatrollerParams params, std::string object_prefix, NavigationParams nav = {});
   [[nodiscard]] Result<void> start(const reorg::Params& goal_params, TimePoint now) override;
   [[nodiscard]] Actions step(TimePoint now, const Perception& perception) override;
@@ -65,15 +74,20 @@ class Patroller final : public RoleBehaviour {
   [[nodiscard]] int passes() const { return passes_; }
 
  private:
+  // True (and logged once per obstacle) when `at` is on or next to an obstacle of the map.
+  bool on_map_obstacle(const Eigen::Vector2d& at, Actions& a);
+
   PatrollerParams params_;
-  std::string object_prefix_;
+  ObjectIds ids_;
   std::string area_id_;
   Polygon area_;
   Path coverage_;
   Navigator nav_;
   bool planned_ = false;
   std::vector<KnownObject> reported_;
-  int next_object_ = 1;
+  DetectionConfirmer confirm_;
+  std::optional<std::uint64_t> last_frame_;
+  std::vector<std::string> obstacles_logged_;
   int passes_ = 0;
 };
 
@@ -153,6 +167,6 @@ class AreaDivider final : public RoleBehaviour {
 // The behaviour for `role` as this robot is configured, or nullptr when the robot has no
 // behaviour for it (not configured, or a role the console plays).
 [[nodiscard]] std::unique_ptr<RoleBehaviour> make_behaviour(const reorg::RoleId& role, const RobotConfig& config,
-                                                            const std::string& object_prefix);
+                                                            const ObjectIds& ids);
 
 }  // namespace cadre::bridge
