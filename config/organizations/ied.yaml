@@ -82,6 +82,31 @@ objects:                                        # one object per physical thing 
   position_param: position
   gate_m: 3.0                                   # a report within 3 m of a known object is that object
 
+console:                                        # the operator console's names (config/README.md)
+  agent_type: Laptop                            # the console's agent: UserInteraction, AreaDivider, HumanIdentifier
+  monitor:                                      # `monitor AREA`
+    goal: InteractWithUser                      # raised while pursuing it
+    event: monitor
+    area_param: area
+  objects:                                      # goals whose parameters name an object (id and position: objects:)
+    goals: [IdentifyObject, MachineIdentification, HumanIdentification, DefuseIED]
+    positive: [DefuseIED]                       # a DefuseIED goal for an object: it is an IED
+  identify:                                     # `identify OBJECT ied|inert`
+    goal: HumanIdentification                   # an Active one awaits the operator's answer
+    answer: defuse                              # ied: raise defuse on it; inert: it is achieved
+  areas:                                        # the map
+    monitored: [MonitorArea]
+    subareas: [PatrolArea]
+    area_param: area
+    name_param: area_id
+  divide:                                       # the console's agent as AreaDivider
+    goal: DivideArea
+    event: patrol
+    area_param: area
+    name_param: area_id
+    capability: AreaDivisionAlgorithm           # 0 with --no-divide
+    workers: Patroller                          # one strip per live agent able to patrol
+
 roles:                                          # Table 1: one role per leaf goal
   - id: UserInteraction
     requires: [UserInterface]

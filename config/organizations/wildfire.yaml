@@ -66,6 +66,24 @@ goals:
   precedes:
     - {before: MarkPerimeter, after: DropRetardant}   # within one RespondToFire
 
+console:                                        # the operator console's names (config/README.md)
+  agent_type: GroundStation                     # run the console as the ground station: --id ground-station
+  monitor:                                      # `monitor AREA`: the operator names a sector to survey
+    goal: PlanSurvey
+    event: sector
+    area_param: area
+    params: {sector: operator}                  # the event's other parameter
+  objects:                                      # a smoke report is named by its sector
+    goals: [ConfirmFire, ThermalCheck, VisualCheck, RespondToFire]
+    positive: [RespondToFire]                   # a confirmed fire
+    id_param: sector
+    position_param: position
+  areas:
+    subareas: [SurveySector]
+    area_param: area
+    name_param: sector
+  # no identify: no role asks the operator; no divide: the Planner role publishes the sectors
+
 roles:
   - id: Planner
     requires: [Communication, MissionPlanning]

@@ -4,11 +4,13 @@
 
 #include "cadre/console/command.hpp"
 #include "cadre/console/model.hpp"
+#include "console_test_vocabulary.hpp"
 
 namespace {
 
 using namespace cadre::console;
 using cadre::reorg::Point;
+using cadre::console::test_support::console_vocabulary;
 
 Command ok(std::string_view line) {
   auto c = parse_command(line);
@@ -155,7 +157,7 @@ cadre::reorg::GoalInstance goal(std::uint64_t id, const char* cls, std::optional
 }
 
 TEST(ConsolePlan, MonitorRaisesMonitorOnTheInteractWithUserGoal) {
-  Model m{"laptop", 0};
+  Model m{"laptop", 0, console_vocabulary("ied")};
   EXPECT_NE(plan(m, ok("monitor rect 0 0 1 1"), "").error().message.find("no Active InteractWithUser goal"),
             std::string::npos);
   m.on_goal({1025, goal(1, "MonitorIEDs", std::nullopt)}, 0);
@@ -170,7 +172,7 @@ TEST(ConsolePlan, MonitorRaisesMonitorOnTheInteractWithUserGoal) {
 }
 
 TEST(ConsolePlan, IdentifyNeedsAKnownObjectAndAPendingRequest) {
-  Model m{"laptop", 0};
+  Model m{"laptop", 0, console_vocabulary("ied")};
   const cadre::reorg::Params obj{{"object", std::string{"o1"}}, {"position", Point{3, 4}}};
   EXPECT_EQ(plan(m, ok("identify o1 ied"), "").error().message, "identify: unknown object 'o1'; known objects: none");
   m.on_goal({1025, goal(1, "MonitorIEDs", std::nullopt)}, 0);
@@ -196,7 +198,7 @@ TEST(ConsolePlan, IdentifyNeedsAKnownObjectAndAPendingRequest) {
 }
 
 TEST(ConsolePlan, AgentAndGoalCommandsNeedKnownIds) {
-  Model m{"laptop", 0};
+  Model m{"laptop", 0, console_vocabulary("ied")};
   m.on_agent({"p1", {"Patroller"}, {}, {}, 1, true}, 0);
   EXPECT_EQ(plan(m, ok("decommission p9"), "").error().message,
             "decommission: unknown agent 'p9'; known agents: p1");

@@ -9,6 +9,7 @@
 
 #include "cadre/console/model.hpp"
 #include "cadre/console/views.hpp"
+#include "console_test_vocabulary.hpp"
 
 namespace {
 
@@ -17,6 +18,7 @@ using cadre::reorg::GoalState;
 using cadre::reorg::Params;
 using cadre::reorg::Point;
 using cadre::reorg::Polygon;
+using cadre::console::test_support::console_vocabulary;
 
 const std::string kGoldenDir = std::string{CADRE_SOURCE_DIR} + "/test/unit/golden/console/";
 
@@ -61,7 +63,7 @@ Polygon rect(double x0, double y0, double x1, double y1) { return {{x0, y0}, {x1
 
 // The IED team, step by step, with times 0 ms .. 4000 ms.
 Model team() {
-  Model m{"laptop", 1000};
+  Model m{"laptop", 1000, console_vocabulary("ied"), "config/organizations/ied.yaml"};
   m.on_replica({"r1", 1034, true, true}, 1000);
   const std::map<std::string, double> patroller{
       {"Communication", 1.0}, {"Movement", 1.0}, {"SuspiciousObjectDetection", 1.0}};
@@ -174,7 +176,7 @@ TEST(ConsoleModel, AnIedAnswerShowsTheObjectAsIed) {
   const auto objs = m.objects();
   ASSERT_EQ(objs.size(), 1u);
   EXPECT_EQ(objs[0].classification, ObjectClass::kIed);
-  EXPECT_EQ(objs[0].state, "ied: no defuser assigned");
+  EXPECT_EQ(objs[0].state, "ied: DefuseIED unassigned");
   EXPECT_TRUE(m.requests().empty());
 }
 

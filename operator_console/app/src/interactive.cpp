@@ -45,9 +45,13 @@ class Interactive {
       rl_callback_handler_install(prompt_.c_str(), &Interactive::on_line);
       live_ = true;
     }
-    say(fmt::format(
+    std::string hello = fmt::format(
         "cadre-console {} (incarnation {}): 'help' lists the commands; 'live off' stops the live view.",
-        node_.console_id(), node_.incarnation()));
+        node_.console_id(), node_.incarnation());
+    for (const auto& u : unavailable(model_.vocabulary())) {
+      hello += fmt::format("\nunavailable with {}: {}", model_.source(), u);
+    }
+    say(hello);
     std::string plain;  // non-tty input buffer
     std::uint64_t drawn = ~0ull;
     std::int64_t last_draw = 0;
@@ -309,7 +313,7 @@ int run_interactive(const Options& options) {
   std::signal(SIGTERM, on_stop_signal);
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGPIPE, SIG_IGN);
-  Model model{options.node.agent_id, now_ms()};
+  Model model{options.node.agent_id, now_ms(), options.vocabulary, options.org_path};
   auto node = dds::ConsoleNode::create(options.node, model);
   if (!node) {
     std::fprintf(stderr, "cadre-console: %s\n", node.error().message.c_str());

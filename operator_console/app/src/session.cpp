@@ -186,7 +186,7 @@ int run_batch(const Options& options, const std::vector<std::string>& lines) {
       return kExitBadInput;
     }
   }
-  Model model{options.node.agent_id, now_ms()};
+  Model model{options.node.agent_id, now_ms(), options.vocabulary, options.org_path};
   auto node = dds::ConsoleNode::create(options.node, model);
   if (!node) {
     std::fprintf(stderr, "cadre-console: %s\n", node.error().message.c_str());

@@ -22,6 +22,8 @@ inline constexpr int kExitDds = 4;        // DDS failure
 
 struct Options {
   dds::NodeConfig node;
+  Vocabulary vocabulary;  // the --org file's console: section (empty: none)
+  std::string org_path;
   bool json = false;
   std::int64_t wait_ms = 10000;
   int map_width = 0;  // 0: from the terminal (interactive) or 60

@@ -10,15 +10,6 @@ namespace cadre::console {
 
 namespace {
 
-// The IED organization's vocabulary (config/organizations/ied.yaml) that the console acts on.
-constexpr std::string_view kInteractClass = "InteractWithUser";
-constexpr std::string_view kHumanIdClass = "HumanIdentification";
-constexpr std::string_view kMachineIdClass = "MachineIdentification";
-constexpr std::string_view kIdentifyClass = "IdentifyObject";
-constexpr std::string_view kDefuseClass = "DefuseIED";
-constexpr std::string_view kMonitorEvent = "monitor";
-constexpr std::string_view kDefuseEvent = "defuse";
-
 std::optional<std::string> string_param(const reorg::Params& p, std::string_view name) {
   auto it = p.find(name);
   if (it == p.end()) return std::nullopt;
@@ -38,14 +29,36 @@ std::string point_text(const std::optional<reorg::Point>& p) {
   return fmt::format("({:g}, {:g})", p->x, p->y);
 }
 
-std::string goal_label(const reorg::GoalInstance& g) {
+bool listed(const std::vector<reorg::GoalClassId>& classes, const reorg::GoalClassId& c) {
+  return std::find(classes.begin(), classes.end(), c) != classes.end();
+}
+
+// "#7 PatrolArea(A)", "#9 IdentifyObject(o1)": the object or area name, when the vocabulary has one.
+std::string goal_label(const Vocabulary& v, const reorg::GoalInstance& g) {
   std::string s = fmt::format("#{} {}", g.id.value, g.cls.value());
-  if (auto o = string_param(g.params, "object")) s += "(" + *o + ")";
-  if (auto a = string_param(g.params, "area_id")) s += "(" + *a + ")";
+  if (v.objects && listed(v.objects->goals, g.cls)) {
+    if (auto o = string_param(g.params, v.objects->id_param)) s += "(" + *o + ")";
+  }
+  if (v.areas && !v.areas->name_param.empty() && listed(v.areas->subareas, g.cls)) {
+    if (auto it = g.params.find(std::string_view{v.areas->name_param}); it != g.params.end()) {
+      if (const auto* a = std::get_if<std::string>(&it->second)) s += "(" + *a + ")";
+    }
+  }
   return s;
 }
 
 }  // namespace
+
+std::vector<std::string> unavailable(const Vocabulary& v) {
+  std::vector<std::string> out;
+  if (!v.monitor) out.emplace_back("monitor: no console.monitor");
+  if (!v.identify) out.emplace_back("identify: no console.identify");
+  if (!v.objects) out.emplace_back("objects from goals: no console.objects (only the service's object reports)");
+  if (!v.areas) out.emplace_back("the map's areas: no console.areas");
+  if (!v.divide) out.emplace_back("area division by the console's agent: no console.divide");
+  if (v.agent_type.value().empty()) out.emplace_back("the console's agent: no console.agent_type");
+  return out;
+}
 
 std::string_view to_string(ObjectClass c) {
   switch (c) {
@@ -75,7 +88,19 @@ std::string_view to_string(EventKind k) {
   return "goal";
 }
 
-Model::Model(std::string agent_id, std::int64_t start_ms) : agent_id_(std::move(agent_id)), start_ms_(start_ms) {}
+Model::Model(std::string agent_id, std::int64_t start_ms, Vocabulary vocabulary, std::string source)
+    : agent_id_(std::move(agent_id)), start_ms_(start_ms), vocabulary_(std::move(vocabulary)), source_(std::move(source)) {}
+
+void Model::set_own_pose(std::optional<Pose> pose) {
+  own_pose_ = pose;
+  ++version_;
+}
+
+Error Model::unavailable_error(std::string_view name, std::string_view part) const {
+  return Error{ErrorCode::kConflict,
+               fmt::format("{}: unavailable: the organization file{} has no console.{} section (config/README.md)", name,
+                           source_.empty() ? std::string{} : " (" + source_ + ")", part)};
+}
 
 void Model::push(EventKind kind, std::string text, std::int64_t now_ms) {
   events_.push_back(ConsoleEvent{next_event_++, now_ms - start_ms_, kind, std::move(text)});
@@ -127,10 +152,10 @@ void Model::on_goal(const GoalInfo& g, std::int64_t now_ms) {
   const std::uint64_t id = g.goal.id.value;
   auto it = goals_.find(id);
   if (it == goals_.end()) {
-    push(EventKind::kGoal, fmt::format("goal {} {}", goal_label(g.goal), reorg::to_string(g.goal.state)), now_ms);
+    push(EventKind::kGoal, fmt::format("goal {} {}", goal_label(vocabulary_, g.goal), reorg::to_string(g.goal.state)), now_ms);
   } else if (it->second.goal.state != g.goal.state) {
     push(EventKind::kGoal,
-         fmt::format("goal {} {} -> {}", goal_label(g.goal), reorg::to_string(it->second.goal.state),
+         fmt::format("goal {} {} -> {}", goal_label(vocabulary_, g.goal), reorg::to_string(it->second.goal.state),
                      reorg::to_string(g.goal.state)),
          now_ms);
   }
@@ -195,62 +220,77 @@ std::vector<std::uint64_t> Model::active_of(std::string_view goal_class) const {
 }
 
 std::vector<ObjectView> Model::objects() const {
+  // Per object, the newest goal of each of the vocabulary's object classes.
   struct Acc {
     std::optional<reorg::Point> position;
-    const GoalInfo* identify = nullptr;
-    const GoalInfo* machine = nullptr;
-    const GoalInfo* human = nullptr;
-    const GoalInfo* defuse = nullptr;
+    std::map<std::string, const GoalInfo*> newest;  // goal class -> its newest goal for the object
   };
   std::map<std::string, Acc> acc;
-  for (const auto& [id, g] : goals_) {
-    auto obj = string_param(g.goal.params, "object");
-    if (!obj) continue;
-    Acc& a = acc[*obj];
-    if (!a.position) a.position = point_param(g.goal.params, "position");
-    const std::string& cls = g.goal.cls.value();
-    // The newest goal of each class for the object counts.
-    if (cls == kIdentifyClass) a.identify = &g;
-    if (cls == kMachineIdClass) a.machine = &g;
-    if (cls == kHumanIdClass) a.human = &g;
-    if (cls == kDefuseClass) a.defuse = &g;
+  const auto& ov = vocabulary_.objects;
+  if (ov) {
+    for (const auto& [id, g] : goals_) {
+      if (!listed(ov->goals, g.goal.cls)) continue;
+      auto obj = string_param(g.goal.params, ov->id_param);
+      if (!obj) continue;
+      Acc& a = acc[*obj];
+      if (!a.position && !ov->position_param.empty()) a.position = point_param(g.goal.params, ov->position_param);
+      a.newest[g.goal.cls.value()] = &g;  // goals_ is in id order: the newest wins
+    }
   }
   for (const auto& [id, r] : reports_) acc[id];
   auto holder = [&](const GoalInfo* g) -> std::string {
     auto it = assignments_.find(g->goal.id.value);
     return it == assignments_.end() ? std::string{} : it->second.assignment.agent.value();
   };
+  auto by = [&](const GoalInfo* g) {
+    const std::string h = holder(g);
+    return fmt::format("{} {}", g->goal.cls.value(), h.empty() ? std::string{"unassigned"} : "by " + h);
+  };
+  const GoalInfo* none = nullptr;
   std::vector<ObjectView> out;
   for (const auto& [id, a] : acc) {
     ObjectView v;
     v.id = id;
     v.position = a.position;
     using reorg::GoalState;
-    if (a.defuse != nullptr) {
-      v.classification = ObjectClass::kIed;
-      const GoalState s = a.defuse->goal.state;
-      if (s == GoalState::kAchieved) {
-        v.state = "defused";
-      } else if (s == GoalState::kActive) {
-        const std::string h = holder(a.defuse);
-        v.state = h.empty() ? "ied: no defuser assigned" : "ied: " + h + " defusing";
-      } else {
-        v.state = fmt::format("ied: defuse {}", reorg::to_string(s));
+    auto of = [&](const reorg::GoalClassId& c) {
+      auto it = a.newest.find(c.value());
+      return it == a.newest.end() ? none : it->second;
+    };
+    const GoalInfo* positive = nullptr;
+    const GoalInfo* request = vocabulary_.identify ? of(vocabulary_.identify->goal) : nullptr;
+    const GoalInfo* active = nullptr;    // the last listed class's Active goal (the furthest step)
+    const GoalInfo* achieved = nullptr;  // some goal of the object achieved
+    const GoalInfo* first = nullptr;     // the first listed class's goal
+    if (ov) {
+      for (const auto& c : ov->positive) {
+        if (positive == nullptr) positive = of(c);
       }
-    } else if (a.human != nullptr && a.human->goal.state == GoalState::kActive) {
+      for (const auto& c : ov->goals) {
+        const GoalInfo* g = of(c);
+        if (g == nullptr) continue;
+        if (first == nullptr) first = g;
+        if (g->goal.state == GoalState::kActive) active = g;
+        if (g->goal.state == GoalState::kAchieved) achieved = g;
+      }
+    }
+    if (positive != nullptr) {
+      v.classification = ObjectClass::kIed;
+      const GoalState s = positive->goal.state;
+      v.state = s == GoalState::kActive ? "ied: " + by(positive)
+                                        : fmt::format("ied: {} {}", positive->goal.cls.value(), reorg::to_string(s));
+    } else if (request != nullptr && request->goal.state == GoalState::kActive) {
       v.state = "awaiting operator";
-    } else if (a.human != nullptr && a.human->goal.state == GoalState::kAchieved) {
+    } else if (request != nullptr && request->goal.state == GoalState::kAchieved) {
       v.classification = ObjectClass::kInert;
       v.state = "inert (operator)";
-    } else if (a.machine != nullptr && a.machine->goal.state == GoalState::kActive) {
-      const std::string h = holder(a.machine);
-      v.state = h.empty() ? "machine identification: unassigned" : "machine identification: " + h;
-    } else if ((a.machine != nullptr && a.machine->goal.state == GoalState::kAchieved) ||
-               (a.identify != nullptr && a.identify->goal.state == GoalState::kAchieved)) {
+    } else if (active != nullptr && active != first) {
+      v.state = by(active);
+    } else if (achieved != nullptr) {
       v.classification = ObjectClass::kInert;
       v.state = "inert";
-    } else if (a.identify != nullptr) {
-      v.state = fmt::format("identify {}", reorg::to_string(a.identify->goal.state));
+    } else if (first != nullptr) {
+      v.state = fmt::format("{} {}", first->goal.cls.value(), reorg::to_string(first->goal.state));
     } else {
       v.state = "reported";
     }
@@ -270,12 +310,14 @@ std::vector<ObjectView> Model::objects() const {
 
 std::vector<IdentificationRequest> Model::requests() const {
   std::vector<IdentificationRequest> out;
-  for (std::uint64_t id : active_of(kHumanIdClass)) {
+  if (!vocabulary_.identify || !vocabulary_.objects) return out;
+  const auto& ov = *vocabulary_.objects;
+  for (std::uint64_t id : active_of(vocabulary_.identify->goal.value())) {
     const auto& g = goals_.at(id);
     IdentificationRequest r;
     r.goal = id;
-    r.object = string_param(g.goal.params, "object").value_or("");
-    r.position = point_param(g.goal.params, "position");
+    r.object = string_param(g.goal.params, ov.id_param).value_or("");
+    if (!ov.position_param.empty()) r.position = point_param(g.goal.params, ov.position_param);
     if (auto it = assignments_.find(id); it != assignments_.end()) r.holder = it->second.assignment.agent.value();
     out.push_back(std::move(r));
   }
@@ -299,7 +341,7 @@ void Model::settle(std::int64_t now_ms) {
   if (now != settled_assignments_) {
     std::vector<std::string> changes;
     auto label = [&](std::uint64_t g) {
-      if (auto it = goals_.find(g); it != goals_.end()) return goal_label(it->second.goal);
+      if (auto it = goals_.find(g); it != goals_.end()) return goal_label(vocabulary_, it->second.goal);
       if (auto it = assignments_.find(g); it != assignments_.end()) return fmt::format("#{} {}", g, it->second.goal_class);
       return fmt::format("#{}", g);
     };
@@ -360,12 +402,15 @@ Result<Outgoing> plan(const Model& model, const Command& command, const std::str
   out.note = note;
   using reorg::AgentId;
   using reorg::GoalId;
+  const Vocabulary& vocab = model.vocabulary();
   if (const auto* m = std::get_if<MonitorCmd>(&command)) {
-    auto goals = model.active_of(kInteractClass);
+    if (!vocab.monitor) return std::unexpected(model.unavailable_error("monitor", "monitor"));
+    const auto& mv = *vocab.monitor;
+    auto goals = model.active_of(mv.goal.value());
     if (goals.empty()) {
       return fail(ErrorCode::kConflict,
-                  "monitor: no Active {} goal to raise it on yet; expected the service's initial goal (see 'goals')",
-                  kInteractClass);
+                  "monitor: no Active {} goal to raise {} on yet; expected the service's initial goal (see 'goals')",
+                  mv.goal.value(), mv.event.value());
     }
     std::uint64_t goal = goals.front();
     for (std::uint64_t g : goals) {
@@ -373,10 +418,13 @@ Result<Outgoing> plan(const Model& model, const Command& command, const std::str
       if (it != model.assignments().end() && it->second.assignment.agent.value() == model.agent_id()) goal = g;
     }
     out.kind = OutKind::kMonitor;
-    out.input = reorg::AppEvent{reorg::EventClassId{std::string{kMonitorEvent}}, {{"area", m->area}}, GoalId{goal}};
+    reorg::Params params = mv.params;
+    params.insert_or_assign(mv.area_param, m->area);
+    out.input = reorg::AppEvent{mv.event, std::move(params), GoalId{goal}};
     return out;
   }
   if (const auto* i = std::get_if<IdentifyCmd>(&command)) {
+    if (!vocab.identify) return std::unexpected(model.unavailable_error("identify", "identify"));
     const auto objects = model.objects();
     const bool known = std::any_of(objects.begin(), objects.end(), [&](const auto& o) { return o.id == i->object; });
     const auto requests = model.requests();
@@ -395,13 +443,15 @@ Result<Outgoing> plan(const Model& model, const Command& command, const std::str
                   i->object, pending_text);
     }
     if (i->ied) {
+      // The answer event's parameters, from the request goal (the loader checked it declares them all;
+      // the service checks the event against its declaration again).
       const auto& g = model.goals().at(r->goal).goal;
       reorg::Params params;
-      for (const char* k : {"object", "position"}) {
+      for (const auto& k : vocab.identify->answer_params) {
         if (auto it = g.params.find(std::string_view{k}); it != g.params.end()) params.emplace(it->first, it->second);
       }
       out.kind = OutKind::kIdentify;
-      out.input = reorg::AppEvent{reorg::EventClassId{std::string{kDefuseEvent}}, std::move(params), GoalId{r->goal}};
+      out.input = reorg::AppEvent{vocab.identify->answer, std::move(params), GoalId{r->goal}};
       out.identification = std::pair{i->object, ObjectClass::kIed};
     } else {
       out.kind = OutKind::kAchieved;

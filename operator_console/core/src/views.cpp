@@ -288,12 +288,17 @@ MapData make_map(const Model& m, int width, int height) {
   height = std::max(height, 2);
   std::vector<const reorg::Polygon*> monitored;
   std::vector<std::pair<std::uint64_t, const reorg::Polygon*>> subareas;
+  const auto& areas = m.vocabulary().areas;
+  auto listed = [](const std::vector<reorg::GoalClassId>& classes, const reorg::GoalClassId& c) {
+    return std::find(classes.begin(), classes.end(), c) != classes.end();
+  };
   for (const auto& [id, g] : m.goals()) {
+    if (!areas) break;
     if (reorg::is_final(g.goal.state) && g.goal.state != reorg::GoalState::kAchieved) continue;
-    const reorg::Polygon* area = polygon_param(g.goal.params, "area");
+    const reorg::Polygon* area = polygon_param(g.goal.params, areas->area_param);
     if (area == nullptr || area->size() < 3) continue;
-    if (g.goal.cls.value() == "MonitorArea") monitored.push_back(area);
-    if (g.goal.cls.value() == "PatrolArea" && !reorg::is_final(g.goal.state)) subareas.emplace_back(id, area);
+    if (listed(areas->monitored, g.goal.cls)) monitored.push_back(area);
+    if (listed(areas->subareas, g.goal.cls) && !reorg::is_final(g.goal.state)) subareas.emplace_back(id, area);
   }
   std::vector<const reorg::Polygon*> extent = monitored;
   for (const auto& [id, a] : subareas) extent.push_back(a);
@@ -338,11 +343,11 @@ MapData make_map(const Model& m, int width, int height) {
   }
   for (std::size_t k = 0; k < subareas.size(); ++k) {
     const auto& g = m.goals().at(subareas[k].first).goal;
-    auto it = g.params.find(std::string_view{"area_id"});
-    const std::string name = it != g.params.end() ? short_value(it->second) : "?";
+    auto it = g.params.find(std::string_view{areas->name_param});
+    const std::string name = it != g.params.end() ? " " + short_value(it->second) : "";
     const std::string h = holder_of(m, subareas[k].first);
-    d.legend.push_back(fmt::format("{} = #{} PatrolArea {} {}", static_cast<char>('a' + k % 26), subareas[k].first, name,
-                                   h.empty() ? "(unassigned)" : h));
+    d.legend.push_back(fmt::format("{} = #{} {}{} {}", static_cast<char>('a' + k % 26), subareas[k].first,
+                                   g.cls.value(), name, h.empty() ? "(unassigned)" : h));
   }
   for (const auto& o : m.objects()) {
     char sym = '*';
@@ -360,8 +365,16 @@ MapData make_map(const Model& m, int width, int height) {
   }
   int n = 0;
   for (const auto& [id, a] : m.agents()) {
-    const std::string types = fmt::format("{}", fmt::join(a.types, ","));
-    if (types == "Laptop") continue;  // the operator's laptop is not on the ground
+    // Every agent where it says it is, but a console's agent that announced no pose: this
+    // console's own without --pose, another console's (only the console's agent type) at exactly
+    // (0, 0, 0), which is what a console without --pose announces.
+    const bool self = id == m.agent_id();
+    const std::string& console_type = m.vocabulary().agent_type.value();
+    const bool a_console = !console_type.empty() && a.types.size() == 1 && a.types.front() == console_type;
+    if ((self && !m.own_pose()) ||
+        (!self && a_console && a.pose.x == 0.0 && a.pose.y == 0.0 && a.pose.theta == 0.0)) {
+      continue;
+    }
     char sym = 'x';
     if (a.alive) {
       sym = n < 9 ? static_cast<char>('1' + n) : static_cast<char>('A' + (n - 9) % 26);
@@ -408,6 +421,8 @@ std::string status_text(const Model& m, const ViewOptions& o) {
   }
   if (!o.console_id.empty()) out += fmt::format("console: {}\n", o.console_id);
   out += m.agent_id().empty() ? std::string{"agent: none announced\n"} : fmt::format("agent: {}\n", m.agent_id());
+  if (!m.source().empty()) out += fmt::format("organization: {}\n", m.source());
+  for (const auto& u : unavailable(m.vocabulary())) out += "unavailable: " + u + "\n";
   out += fmt::format("agents {}, goals {}, assignments {}, objects {}, pending requests {}\n", m.agents().size(),
                      m.goals().size(), m.assignments().size(), m.objects().size(), m.requests().size());
   if (o.in_flight.empty()) {
@@ -429,6 +444,8 @@ json status_json(const Model& m, const ViewOptions& o) {
           {"replicas", reps},
           {"console", o.console_id},
           {"agent", m.agent_id()},
+          {"organization", m.source()},
+          {"unavailable", unavailable(m.vocabulary())},
           {"counts",
            {{"agents", m.agents().size()},
             {"goals", m.goals().size()},

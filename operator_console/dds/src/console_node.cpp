@@ -117,10 +117,9 @@ struct ConsoleNode::Impl {
     wire::AgentStateMessage st;
     st.agent.id = reorg::AgentId{config.agent_id};
     for (const auto& t : config.agent_types) st.agent.types.emplace_back(t);
-    for (const char* c : {"Communication", "UserInterface", "HumanIdentificationDisplay"}) {
-      st.agent.possesses[reorg::CapabilityId{c}] = 1.0;
-    }
-    st.agent.possesses[reorg::CapabilityId{"AreaDivisionAlgorithm"}] = config.divide ? 1.0 : 0.0;
+    for (const auto& [c, v] : config.possesses) st.agent.possesses[reorg::CapabilityId{c}] = v;
+    if (const auto& d = model->vocabulary().divide; d && !config.divide) st.agent.possesses[d->capability] = 0.0;
+    if (config.pose) st.pose = wire::Pose{config.pose->x, config.pose->y, config.pose->theta};
     st.status = wire::agent_status::kReady;
     st.heartbeat = ++heartbeat;
     auto sample = wire::to_wire(st);
@@ -269,35 +268,35 @@ struct ConsoleNode::Impl {
 
   // The console's agent as AreaDivider: divide each newly assigned DivideArea goal once.
   void divide_assigned() {
-    if (config.agent_id.empty() || !config.divide) return;
+    const auto& d = model->vocabulary().divide;
+    if (config.agent_id.empty() || !config.divide || !d) return;
     for (const auto& [g, a] : model->assignments()) {
-      if (a.goal_class != "DivideArea" || a.assignment.agent.value() != config.agent_id || divided.contains(g)) continue;
-      auto it = a.params.find(std::string_view{"area"});
+      if (a.goal_class != d->goal.value() || a.assignment.agent.value() != config.agent_id || divided.contains(g)) continue;
+      auto it = a.params.find(std::string_view{d->area_param});
       if (it == a.params.end() || !std::holds_alternative<reorg::Polygon>(it->second)) continue;
       divided.insert(g);
       std::size_t parts = config.divide_parts;
       if (parts == 0) {
         for (const auto& [id, ag] : model->agents()) {
-          auto mv = ag.possesses.find("Movement");
-          auto sod = ag.possesses.find("SuspiciousObjectDetection");
-          if (ag.alive && mv != ag.possesses.end() && mv->second > 0 && sod != ag.possesses.end() && sod->second > 0) {
-            ++parts;
-          }
+          const bool able = std::all_of(d->worker_capabilities.begin(), d->worker_capabilities.end(), [&](const auto& c) {
+            auto p = ag.possesses.find(c.value());
+            return p != ag.possesses.end() && p->second > 0;
+          });
+          if (ag.alive && able && !d->worker_capabilities.empty()) ++parts;
         }
         parts = std::max<std::size_t>(parts, 1);
       }
       for (const auto& sub : divide_area(std::get<reorg::Polygon>(it->second), parts)) {
         Outgoing o;
         o.kind = OutKind::kRaise;
-        o.input = reorg::AppEvent{reorg::EventClassId{"patrol"}, {{"area_id", sub.id}, {"area", sub.area}},
-                                  reorg::GoalId{g}};
-        o.note = fmt::format("patrol {} (dividing #{})", sub.id, g);
+        o.input = reorg::AppEvent{d->event, {{d->name_param, sub.id}, {d->area_param, sub.area}}, reorg::GoalId{g}};
+        o.note = fmt::format("{} {} (dividing #{})", d->event.value(), sub.id, g);
         push(std::move(o));
       }
       Outgoing done;
       done.kind = OutKind::kAchieved;
       done.input = reorg::GoalAchieved{reorg::GoalId{g}};
-      done.note = fmt::format("achieved #{} DivideArea ({} subareas)", g, parts);
+      done.note = fmt::format("achieved #{} {} ({} subareas)", g, d->goal.value(), parts);
       push(std::move(done));
     }
   }
@@ -362,6 +361,7 @@ Result<std::unique_ptr<ConsoleNode>> ConsoleNode::create(const NodeConfig& confi
   if (impl->config.incarnation == 0) impl->config.incarnation = bridge::next_incarnation(bridge::utc_ms_now());
   impl->gate = bridge::AckGate{config.console_id, impl->config.incarnation};
   impl->model = &model;
+  model.set_own_pose(config.agent_id.empty() ? std::nullopt : config.pose);
 
   cd::ParticipantOptions po;
   po.name = "cadre-console/" + config.console_id;

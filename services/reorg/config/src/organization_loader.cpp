@@ -33,8 +33,16 @@ constexpr std::size_t kMaxDeclared = 4096;
 constexpr std::size_t kMaxGoalClasses = 256;
 constexpr std::size_t kMaxGoalRelations = 512;  // triggers, and precedences
 
-constexpr std::array<std::string_view, 9> kTopKeys{"organization", "description", "capabilities", "events",  "goals",
-                                                   "roles",        "agent_types", "policies",     "objects"};
+constexpr std::array<std::string_view, 10> kTopKeys{"organization", "description", "capabilities", "events",
+                                                    "goals",        "roles",       "agent_types",  "policies",
+                                                    "objects",      "console"};
+constexpr std::array<std::string_view, 6> kConsoleKeys{"agent_type", "monitor", "objects", "identify", "areas", "divide"};
+constexpr std::array<std::string_view, 4> kConsoleMonitorKeys{"goal", "event", "area_param", "params"};
+constexpr std::array<std::string_view, 4> kConsoleObjectKeys{"goals", "positive", "id_param", "position_param"};
+constexpr std::array<std::string_view, 2> kConsoleIdentifyKeys{"goal", "answer"};
+constexpr std::array<std::string_view, 4> kConsoleAreaKeys{"monitored", "subareas", "area_param", "name_param"};
+constexpr std::array<std::string_view, 6> kConsoleDivideKeys{"goal",       "event",      "area_param",
+                                                             "name_param", "capability", "workers"};
 constexpr std::array<std::string_view, 4> kObjectKeys{"report", "id_param", "position_param", "gate_m"};
 constexpr std::array<std::string_view, 2> kCapabilityKeys{"id", "description"};
 constexpr std::array<std::string_view, 3> kEventKeys{"id", "params", "description"};
@@ -71,7 +79,8 @@ struct Names {
 
 class OrganizationReader {
  public:
-  explicit OrganizationReader(Reader& r) : r_(r) {}
+  // `console`: where the `console:` section goes (it is checked either way).
+  OrganizationReader(Reader& r, std::optional<ConsoleSection>* console) : r_(r), console_(console) {}
 
   void read(const Val& top, Organization& org) {
     auto m = MapView::open(r_, top, "the organization file");
@@ -90,6 +99,8 @@ class OrganizationReader {
     if (auto v = m->require(r_, "agent_types", "a list of {id, possesses} maps")) read_agent_types(*v, org);
     if (auto v = m->get("policies")) read_policies(*v, org);
     if (auto v = m->get("objects")) read_objects(*v, org);
+    // Last: it names goals, events, parameters, roles and types, and defaults to objects:.
+    if (auto v = m->get("console")) read_console(*v, org);
   }
 
  private:
@@ -451,6 +462,374 @@ class OrganizationReader {
     if (!p.report.value().empty() && !p.id_param.empty() && !p.position_param.empty()) org.objects = std::move(p);
   }
 
+  // --- console: the operator console's names (ConsoleSection in loader.hpp) ---------------------
+
+  // A name of `kind` among `names`, for the key `key` ("console.monitor.goal"): "KEY: unknown KIND
+  // 'NAME'" with the declared names (and a suggestion) otherwise.
+  std::optional<std::string> console_name(const Val& x, std::string_view key, std::string_view kind,
+                                          const std::vector<std::string>& names) {
+    auto id = detail::read_id(r_, x, key);
+    if (!id) return std::nullopt;
+    if (std::find(names.begin(), names.end(), *id) != names.end()) return id;
+    r_.error(x.mark, fmt::format("{}: unknown {} {}", key, kind, detail::quote(*id)),
+             names.empty() ? fmt::format("a declared {} (none is declared)", kind) : detail::expected_one_of(names, *id));
+    return std::nullopt;
+  }
+
+  static std::vector<std::string> goal_names(const Organization& org) {
+    std::vector<std::string> v;
+    for (const auto& g : org.goals.goals) v.push_back(g.id.value());
+    return v;
+  }
+  static std::vector<std::string> event_names(const Organization& org) {
+    std::vector<std::string> v;
+    for (const auto& e : org.goals.events) v.push_back(e.id.value());
+    return v;
+  }
+
+  std::optional<GoalClassId> console_goal(const MapView& m, std::string_view key, const Organization& org,
+                                          bool required) {
+    const std::string full = fmt::format("{}.{}", m.what(), key);
+    auto x = required ? m.require(r_, key, "a goal class of the organization") : m.get(key);
+    if (!x) return std::nullopt;
+    auto id = console_name(*x, full, "goal class", goal_names(org));
+    if (!id) return std::nullopt;
+    return GoalClassId{*id};
+  }
+
+  std::optional<EventClassId> console_event(const MapView& m, std::string_view key, const Organization& org) {
+    const std::string full = fmt::format("{}.{}", m.what(), key);
+    auto x = m.require(r_, key, "an event class of the organization");
+    if (!x) return std::nullopt;
+    auto id = console_name(*x, full, "event class", event_names(org));
+    if (!id) return std::nullopt;
+    return EventClassId{*id};
+  }
+
+  std::vector<GoalClassId> console_goal_list(const MapView& m, std::string_view key, const Organization& org) {
+    std::vector<GoalClassId> out;
+    auto x = m.get(key);
+    if (!x) return out;
+    const std::string full = fmt::format("{}.{}", m.what(), key);
+    auto items = list(*x, full, "a list of goal class names");
+    for (const auto& item : items.value_or(std::vector<Val>{})) {
+      auto id = console_name(item, full, "goal class", goal_names(org));
+      if (!id) continue;
+      if (std::find(out.begin(), out.end(), GoalClassId{*id}) != out.end()) {
+        r_.error(item.mark, fmt::format("{}: goal class '{}' is listed twice", full, *id), "each goal class once");
+        continue;
+      }
+      out.emplace_back(*id);
+    }
+    return out;
+  }
+
+  // A parameter name (at `key` of `m`) that `owner` ("goal class 'X'", "event 'e'") declares with
+  // `type` (nullopt: any type).
+  std::optional<std::string> console_param(const Val& x, std::string_view full_key, std::string_view owner,
+                                           const std::vector<ParamSpec>& specs, std::optional<ParamType> type) {
+    auto name = detail::read_id(r_, x, full_key);
+    if (!name) return std::nullopt;
+    return check_param(x.mark, full_key, *name, owner, specs, type) ? name : std::nullopt;
+  }
+
+  bool check_param(const YAML::Mark& at, std::string_view full_key, const std::string& name, std::string_view owner,
+                   const std::vector<ParamSpec>& specs, std::optional<ParamType> type) {
+    for (const ParamSpec& spec : specs) {
+      if (spec.name != name) continue;
+      if (type && spec.type != *type) {
+        r_.error(at, fmt::format("{}: parameter '{}' of {} is {}", full_key, name, owner, detail::describe_type(spec.type)),
+                 fmt::format("a parameter that is {}", detail::describe_type(*type)));
+        return false;
+      }
+      return true;
+    }
+    std::vector<std::string> names;
+    for (const ParamSpec& spec : specs) names.push_back(spec.name);
+    r_.error(at, fmt::format("{}: {} has no parameter '{}'", full_key, owner, name),
+             names.empty() ? std::string{"a declared parameter (it declares none)"} : detail::expected_one_of(names, name));
+    return false;
+  }
+
+  // The organization must let `event` be raised while pursuing `goal` (GoalTree::occurred refuses
+  // it otherwise).
+  void need_trigger(const MapView& m, const Organization& org, const GoalClassId& goal, const EventClassId& event) {
+    for (const Trigger& t : org.goals.triggers) {
+      if (!t.negative && t.from == goal && t.event == event) return;
+    }
+    r_.error(m.mark(), fmt::format("{}: no trigger from '{}' on '{}'", m.what(), goal.value(), event.value()),
+             fmt::format("a trigger '{{from: {}, on: {}, to: ...}}' in goals.triggers", goal.value(), event.value()));
+  }
+
+  void read_console(const Val& v, const Organization& org) {
+    auto m = MapView::open(r_, v, "console");
+    if (!m) return;
+    m->check_keys(r_, kConsoleKeys);
+    ConsoleSection c;
+    c.where = r_.where(v.mark);
+    if (auto x = m->get("agent_type")) {
+      std::vector<std::string> types;
+      for (const auto& t : org.agent_types) types.push_back(t.id.value());
+      if (auto id = console_name(*x, "console.agent_type", "agent type", types)) c.agent_type = AgentTypeId{*id};
+    }
+    if (auto x = m->get("monitor")) c.monitor = read_console_monitor(*x, org);
+    if (auto x = m->get("objects")) c.objects = read_console_objects(*x, org);
+    if (auto x = m->get("identify")) c.identify = read_console_identify(*x, org, c.objects);
+    if (auto x = m->get("areas")) c.areas = read_console_areas(*x, org);
+    if (auto x = m->get("divide")) c.divide = read_console_divide(*x, org);
+    if (console_ != nullptr) *console_ = std::move(c);
+  }
+
+  std::optional<ConsoleSection::Monitor> read_console_monitor(const Val& v, const Organization& org) {
+    auto m = MapView::open(r_, v, "console.monitor");
+    if (!m) return std::nullopt;
+    m->check_keys(r_, kConsoleMonitorKeys);
+    ConsoleSection::Monitor out;
+    auto goal = console_goal(*m, "goal", org, true);
+    auto event = console_event(*m, "event", org);
+    const EventClass* e = event ? org.goals.find_event(*event) : nullptr;
+    bool good = goal && e != nullptr;
+    if (goal && event) need_trigger(*m, org, *goal, *event);
+    const std::string owner = e != nullptr ? fmt::format("event '{}'", e->id.value()) : std::string{};
+    if (auto x = m->require(r_, "area_param", "the event's polygon parameter for the operator's area")) {
+      if (e != nullptr) {
+        if (auto p = console_param(*x, "console.monitor.area_param", owner, e->params, ParamType::kPolygon)) {
+          out.area_param = *p;
+        } else {
+          good = false;
+        }
+      }
+    } else {
+      good = false;
+    }
+    if (auto x = m->get("params"); x && e != nullptr) {
+      if (auto p = detail::read_params(r_, *x, e->params, fmt::format("console.monitor.params ({})", owner), false)) {
+        out.params = std::move(*p);
+        if (out.params.contains(out.area_param)) {
+          r_.error(x->mark, fmt::format("console.monitor.params: '{}' is the area_param", out.area_param),
+                   "values for the event's other parameters");
+          good = false;
+        }
+      } else {
+        good = false;
+      }
+    }
+    if (e != nullptr && !out.area_param.empty()) {
+      for (const ParamSpec& spec : e->params) {
+        if (spec.name == out.area_param || out.params.contains(spec.name)) continue;
+        r_.error(m->mark(), fmt::format("console.monitor: no value for parameter '{}' of {}", spec.name, owner),
+                 fmt::format("'params: {{{}: ...}}' (every parameter of the event is needed)", spec.name));
+        good = false;
+      }
+    }
+    if (!good) return std::nullopt;
+    out.goal = *goal;
+    out.event = *event;
+    return out;
+  }
+
+  std::optional<ConsoleSection::Objects> read_console_objects(const Val& v, const Organization& org) {
+    auto m = MapView::open(r_, v, "console.objects");
+    if (!m) return std::nullopt;
+    m->check_keys(r_, kConsoleObjectKeys);
+    ConsoleSection::Objects out;
+    if (!m->has("goals")) (void)m->require(r_, "goals", "a list of the goal classes whose parameters name an object");
+    out.goals = console_goal_list(*m, "goals", org);
+    out.positive = console_goal_list(*m, "positive", org);
+    if (const Key* k = m->key("positive")) {
+      for (const auto& p : out.positive) {
+        if (std::find(out.goals.begin(), out.goals.end(), p) == out.goals.end()) {
+          r_.error(k->mark, fmt::format("console.objects.positive: '{}' is not one of console.objects.goals", p.value()),
+                   "a goal class listed in goals");
+        }
+      }
+    }
+    // The names: given, or the objects: section's.
+    auto name = [&](std::string_view key, const std::string& fallback, bool required) -> std::string {
+      if (auto x = m->get(key)) return detail::read_id(r_, *x, fmt::format("console.objects.{}", key)).value_or("");
+      if (!fallback.empty() || !required) return fallback;
+      r_.error(m->mark(), fmt::format("missing key '{}' in console.objects (and no objects: section to take it from)", key),
+               "the string parameter that names the object");
+      return {};
+    };
+    out.id_param = name("id_param", org.objects ? org.objects->id_param : std::string{}, true);
+    out.position_param = name("position_param", org.objects ? org.objects->position_param : std::string{}, false);
+    bool good = !out.id_param.empty();
+    for (const auto& g : out.goals) {
+      const GoalClass* gc = org.goals.find_goal(g);
+      if (gc == nullptr) continue;
+      const std::string owner = fmt::format("goal class '{}'", g.value());
+      const Key* ik = m->key("id_param");
+      const Key* pk = m->key("position_param");
+      if (!out.id_param.empty() &&
+          !check_param(ik != nullptr ? ik->mark : m->key("goals")->mark, "console.objects.id_param", out.id_param, owner,
+                       gc->params, ParamType::kString)) {
+        good = false;
+      }
+      if (!out.position_param.empty() &&
+          !check_param(pk != nullptr ? pk->mark : m->key("goals")->mark, "console.objects.position_param",
+                       out.position_param, owner, gc->params, ParamType::kPoint)) {
+        good = false;
+      }
+    }
+    if (!good) return std::nullopt;
+    return out;
+  }
+
+  std::optional<ConsoleSection::Identify> read_console_identify(const Val& v, const Organization& org,
+                                                                const std::optional<ConsoleSection::Objects>& objects) {
+    auto m = MapView::open(r_, v, "console.identify");
+    if (!m) return std::nullopt;
+    m->check_keys(r_, kConsoleIdentifyKeys);
+    auto goal = console_goal(*m, "goal", org, true);
+    auto answer = console_event(*m, "answer", org);
+    if (!goal || !answer) return std::nullopt;
+    bool good = true;
+    if (!objects) {
+      r_.error(m->mark(), "console.identify without console.objects", "a console.objects section (the requests name objects)");
+      good = false;
+    } else if (std::find(objects->goals.begin(), objects->goals.end(), *goal) == objects->goals.end()) {
+      r_.error(m->key("goal")->mark, fmt::format("console.identify.goal: '{}' is not one of console.objects.goals", goal->value()),
+               "a goal class listed in console.objects.goals");
+      good = false;
+    }
+    need_trigger(*m, org, *goal, *answer);
+    const GoalClass* gc = org.goals.find_goal(*goal);
+    const EventClass* e = org.goals.find_event(*answer);
+    if (gc != nullptr && e != nullptr) {
+      for (const ParamSpec& spec : e->params) {
+        if (!check_param(m->key("answer")->mark, "console.identify.answer",
+                         spec.name, fmt::format("goal class '{}' (the event's parameters are copied from it)", goal->value()),
+                         gc->params, spec.type)) {
+          good = false;
+        }
+      }
+    }
+    if (!good) return std::nullopt;
+    ConsoleSection::Identify out{*goal, *answer, {}};
+    if (e != nullptr) {
+      for (const ParamSpec& spec : e->params) out.answer_params.push_back(spec.name);
+    }
+    return out;
+  }
+
+  std::optional<ConsoleSection::Areas> read_console_areas(const Val& v, const Organization& org) {
+    auto m = MapView::open(r_, v, "console.areas");
+    if (!m) return std::nullopt;
+    m->check_keys(r_, kConsoleAreaKeys);
+    ConsoleSection::Areas out;
+    out.monitored = console_goal_list(*m, "monitored", org);
+    out.subareas = console_goal_list(*m, "subareas", org);
+    bool good = true;
+    if (auto x = m->require(r_, "area_param", "the polygon parameter of those goals")) {
+      out.area_param = detail::read_id(r_, *x, "console.areas.area_param").value_or("");
+      good = !out.area_param.empty();
+      for (const auto* classes : {&out.monitored, &out.subareas}) {
+        for (const auto& g : *classes) {
+          const GoalClass* gc = org.goals.find_goal(g);
+          if (gc != nullptr && !out.area_param.empty() &&
+              !check_param(x->mark, "console.areas.area_param", out.area_param,
+                           fmt::format("goal class '{}'", g.value()), gc->params, ParamType::kPolygon)) {
+            good = false;
+          }
+        }
+      }
+    } else {
+      good = false;
+    }
+    if (auto x = m->get("name_param")) {
+      out.name_param = detail::read_id(r_, *x, "console.areas.name_param").value_or("");
+      good = good && !out.name_param.empty();
+      for (const auto& g : out.subareas) {
+        const GoalClass* gc = org.goals.find_goal(g);
+        if (gc != nullptr && !out.name_param.empty() &&
+            !check_param(x->mark, "console.areas.name_param", out.name_param, fmt::format("goal class '{}'", g.value()),
+                         gc->params, std::nullopt)) {
+          good = false;
+        }
+      }
+    }
+    if (!good) return std::nullopt;
+    return out;
+  }
+
+  std::optional<ConsoleSection::Divide> read_console_divide(const Val& v, const Organization& org) {
+    auto m = MapView::open(r_, v, "console.divide");
+    if (!m) return std::nullopt;
+    m->check_keys(r_, kConsoleDivideKeys);
+    ConsoleSection::Divide out;
+    auto goal = console_goal(*m, "goal", org, true);
+    auto event = console_event(*m, "event", org);
+    bool good = goal && event;
+    if (goal && event) need_trigger(*m, org, *goal, *event);
+    const GoalClass* gc = goal ? org.goals.find_goal(*goal) : nullptr;
+    const EventClass* e = event ? org.goals.find_event(*event) : nullptr;
+    if (auto x = m->require(r_, "area_param", "the polygon parameter of the goal and of the event")) {
+      out.area_param = detail::read_id(r_, *x, "console.divide.area_param").value_or("");
+      good = good && !out.area_param.empty();
+      if (gc != nullptr && !out.area_param.empty() &&
+          !check_param(x->mark, "console.divide.area_param", out.area_param, fmt::format("goal class '{}'", goal->value()),
+                       gc->params, ParamType::kPolygon)) {
+        good = false;
+      }
+      if (e != nullptr && !out.area_param.empty() &&
+          !check_param(x->mark, "console.divide.area_param", out.area_param, fmt::format("event '{}'", event->value()),
+                       e->params, ParamType::kPolygon)) {
+        good = false;
+      }
+    } else {
+      good = false;
+    }
+    if (auto x = m->require(r_, "name_param", "the event's string parameter naming a strip")) {
+      if (e != nullptr) {
+        auto p = console_param(*x, "console.divide.name_param", fmt::format("event '{}'", event->value()), e->params,
+                               ParamType::kString);
+        if (p) out.name_param = *p;
+        good = good && p.has_value();
+      }
+    } else {
+      good = false;
+    }
+    if (e != nullptr && !out.area_param.empty() && !out.name_param.empty()) {
+      for (const ParamSpec& spec : e->params) {
+        if (spec.name == out.area_param || spec.name == out.name_param) continue;
+        r_.error(m->mark(), fmt::format("console.divide: event '{}' has parameter '{}', which the console cannot fill",
+                                        event->value(), spec.name),
+                 "an event with only the area and the strip's name");
+        good = false;
+      }
+    }
+    if (auto x = m->require(r_, "capability", "the capability the console announces 0 with --no-divide")) {
+      std::vector<std::string> caps;
+      for (const auto& cap : org.capabilities) caps.push_back(cap.id.value());
+      if (auto id = console_name(*x, "console.divide.capability", "capability", caps)) {
+        out.capability = CapabilityId{*id};
+      } else {
+        good = false;
+      }
+    } else {
+      good = false;
+    }
+    if (auto x = m->require(r_, "workers", "the role whose players get one strip each")) {
+      std::vector<std::string> roles;
+      for (const auto& role : org.roles) roles.push_back(role.id.value());
+      if (auto id = console_name(*x, "console.divide.workers", "role", roles)) {
+        out.workers = RoleId{*id};
+        for (const auto& role : org.roles) {
+          if (role.id == out.workers) out.worker_capabilities = role.requires_caps;
+        }
+      } else {
+        good = false;
+      }
+    } else {
+      good = false;
+    }
+    if (!good) return std::nullopt;
+    out.goal = *goal;
+    out.event = *event;
+    return out;
+  }
+
   void read_policies(const Val& v, Organization& org) {
     auto m = MapView::open(r_, v, "'policies'");
     if (!m) return;
@@ -596,19 +975,21 @@ class OrganizationReader {
   }
 
   Reader& r_;
+  std::optional<ConsoleSection>* console_ = nullptr;
   Names names_;
 };
 
 }  // namespace
 
-Result<Organization> parse_organization(std::string_view yaml_text, const std::string& file_name,
-                                        std::vector<Diagnostic>* warnings) {
+Result<OrganizationFile> parse_organization_file(std::string_view yaml_text, const std::string& file_name,
+                                                std::vector<Diagnostic>* warnings) {
   try {
     Reader r{file_name};
     auto top = detail::load_document(r, yaml_text, "organization");
     if (!top) return std::unexpected(r.take_error());
-    Organization org;
-    OrganizationReader{r}.read(*top, org);
+    OrganizationFile file;
+    Organization& org = file.organization;
+    OrganizationReader{r, &file.console}.read(*top, org);
     if (!r.ok()) return std::unexpected(r.take_error());
     org.goals.link();
     for (auto& d : validate(org)) {
@@ -620,12 +1001,25 @@ Result<Organization> parse_organization(std::string_view yaml_text, const std::s
       }
     }
     if (!r.ok()) return std::unexpected(r.take_error());
-    return org;
+    return file;
   } catch (const std::exception& e) {
     return fail(ErrorCode::kInternal, "{}: error: the loader failed unexpectedly ({})", file_name, e.what());
   } catch (...) {
     return fail(ErrorCode::kInternal, "{}: error: the loader failed unexpectedly", file_name);
   }
+}
+
+Result<Organization> parse_organization(std::string_view yaml_text, const std::string& file_name,
+                                        std::vector<Diagnostic>* warnings) {
+  auto file = parse_organization_file(yaml_text, file_name, warnings);
+  if (!file) return std::unexpected(file.error());
+  return std::move(file->organization);
+}
+
+Result<OrganizationFile> load_organization_file(const std::string& path, std::vector<Diagnostic>* warnings) {
+  auto text = detail::read_text_file(path);
+  if (!text) return std::unexpected(text.error());
+  return parse_organization_file(*text, path, warnings);
 }
 
 Result<Organization> load_organization(const std::string& path, std::vector<Diagnostic>* warnings) {

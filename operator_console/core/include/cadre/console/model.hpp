@@ -4,7 +4,14 @@
 // Fed by the DDS adapter (or a test) with plain C++ values; no DDS, no clock: every update
 // takes `now_ms`, so the same updates give the same model and the same views (golden tests).
 //
-//   Model m{"laptop", 0};
+// The organization's names it acts on (which goal `monitor` is raised on, which goals name an
+// object, which goal is a request for the operator, which event answers it, which goals the map
+// draws) are the organization file's `console:` section (Vocabulary, config/README.md), never
+// written here. A part the section leaves out makes the commands that need it fail with a
+// message that says so (unavailable()), and the views show less.
+//
+//   auto file = reorg::config::load_organization_file("config/organizations/ied.yaml");
+//   Model m{"laptop", 0, file->console.value_or(Vocabulary{}), "config/organizations/ied.yaml"};
 //   m.on_replica({"r1", 1025, true, true}, now);
 //   m.on_goal({1025, goal}, now);  m.on_assignment({1025, a, cls, params}, now);
 //   m.settle(now);                 // compares assignments with the last settle: "reorganized"
@@ -26,11 +33,19 @@
 
 #include "cadre/common/error.hpp"
 #include "cadre/console/command.hpp"
+#include "cadre/reorg/config/loader.hpp"
 #include "cadre/reorg/control.hpp"
 #include "cadre/reorg/goal_tree.hpp"
 #include "cadre/reorg/value.hpp"
 
 namespace cadre::console {
+
+// The organization's names the console acts on: its file's `console:` section.
+using Vocabulary = reorg::config::ConsoleSection;
+
+// The commands and views a vocabulary leaves out, one line each ("identify: no console.identify
+// in the organization file"); empty when it has every part.
+[[nodiscard]] std::vector<std::string> unavailable(const Vocabulary& v);
 
 enum class ObjectClass { kUnknown, kSuspicious, kIed, kInert };
 [[nodiscard]] std::string_view to_string(ObjectClass c);
@@ -122,8 +137,10 @@ class Model {
  public:
   static constexpr std::size_t kMaxEvents = 500;
 
-  // agent_id: the console's own agent ("" when it announces none); start_ms: the time origin.
-  Model(std::string agent_id, std::int64_t start_ms);
+  // agent_id: the console's own agent ("" when it announces none); start_ms: the time origin;
+  // vocabulary: the organization's console section (empty: none); source: where it was read
+  // (for messages: "config/organizations/ied.yaml").
+  Model(std::string agent_id, std::int64_t start_ms, Vocabulary vocabulary = {}, std::string source = {});
 
   void on_agent(const AgentInfo& a, std::int64_t now_ms);
   void on_agent_lost(const std::string& id, std::int64_t now_ms);
@@ -139,7 +156,15 @@ class Model {
   // A line of the console's own (acked, rejected, sent): into the event stream.
   void note(EventKind kind, std::string text, std::int64_t now_ms);
 
+  // The pose the console's own agent announces (--pose); nullopt: none, and the map leaves it out.
+  void set_own_pose(std::optional<Pose> pose);
+  [[nodiscard]] const std::optional<Pose>& own_pose() const { return own_pose_; }
+
   [[nodiscard]] const std::string& agent_id() const { return agent_id_; }
+  [[nodiscard]] const Vocabulary& vocabulary() const { return vocabulary_; }
+  [[nodiscard]] const std::string& source() const { return source_; }
+  // "NAME: unavailable: the organization file (SOURCE) has no console.PART (config/README.md)".
+  [[nodiscard]] Error unavailable_error(std::string_view name, std::string_view part) const;
   [[nodiscard]] const std::map<std::string, AgentInfo>& agents() const { return agents_; }
   [[nodiscard]] const std::map<std::uint64_t, GoalInfo>& goals() const { return goals_; }
   [[nodiscard]] const std::map<std::uint64_t, AssignmentInfo>& assignments() const { return assignments_; }
@@ -163,6 +188,9 @@ class Model {
 
   std::string agent_id_;
   std::int64_t start_ms_ = 0;
+  Vocabulary vocabulary_;
+  std::string source_;
+  std::optional<Pose> own_pose_;
   std::uint64_t epoch_ = 0;
   std::map<std::string, AgentInfo> agents_;
   std::map<std::uint64_t, GoalInfo> goals_;
@@ -195,13 +223,18 @@ struct Outgoing {
   std::string replica;  // kAddReplica, kPromoteReplica, kRemoveReplica
 };
 
-// Checks a sent command against what the console knows and builds what to send:
-//   monitor   -> AppEvent monitor {area} while pursuing the Active InteractWithUser goal
-//   identify OBJ ied   -> kIdentify: AppEvent defuse {object, position} on its HumanIdentification goal
-//   identify OBJ inert -> kAchieved: that HumanIdentification goal achieved (no IED)
+// Checks a sent command against what the console knows and builds what to send (the names are
+// the vocabulary's; the IED organization's in parentheses):
+//   monitor   -> AppEvent monitor.event {area_param: area, monitor.params} while pursuing an Active
+//                monitor.goal (monitor {area} on InteractWithUser), the console's own if it holds one
+//   identify OBJ ied   -> kIdentify: AppEvent identify.answer on the object's Active identify.goal,
+//                         with the goal's values of the event's parameters (defuse {object, position}
+//                         on HumanIdentification)
+//   identify OBJ inert -> kAchieved: that identify.goal achieved (no IED)
 //   possesses/decommission/readmit/pin/unpin/forbid/allow/achieved/failed/reorganize -> 1:1
-// Errors (nothing is sent): no InteractWithUser goal yet, unknown object, no pending request
-// for the object, unknown agent or goal. Precondition: is_sent(command).
+// Errors (nothing is sent): the vocabulary has no console.monitor / console.identify, no Active
+// monitor.goal yet, unknown object, no pending request for the object, unknown agent or goal.
+// Precondition: is_sent(command).
 [[nodiscard]] Result<Outgoing> plan(const Model& model, const Command& command, const std::string& note);
 
 // The console's area divider (when its agent plays AreaDivider): `parts` vertical strips of the

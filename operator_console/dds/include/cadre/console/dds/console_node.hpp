@@ -25,10 +25,14 @@
 //
 // Epochs: goals and assignments older than the highest epoch seen are ignored (Model), acks
 // older than the highest ack term (the AckGate).
-// Area division: when the console's agent is assigned a DivideArea goal (it announces
-// AreaDivisionAlgorithm only when NodeConfig::divide), it splits the goal's area into strips
-// (divide_parts, or one per live agent that can patrol), raises one `patrol` per strip and then
-// reports the DivideArea goal achieved, all as commands (kRaise, kAchieved).
+// The console's agent announces NodeConfig's types, possesses and pose (nullopt: (0, 0, 0), and
+// the model is told it has none, so the map leaves it out).
+// Area division (the model's vocabulary, console.divide; the IED organization's names in
+// parentheses): when the console's agent is assigned a divide.goal (DivideArea) it splits the
+// goal's area into strips (divide_parts, or one per live agent that possesses every capability of
+// the divide.workers role: Patroller), raises one divide.event (patrol) per strip and then reports
+// the goal achieved, all as commands (kRaise, kAchieved). Without NodeConfig::divide it announces
+// divide.capability (AreaDivisionAlgorithm) as 0 and divides nothing.
 // Thread-safety: one thread.
 #pragma once
 
@@ -48,8 +52,10 @@ struct NodeConfig {
   std::string console_id;  // the sender of commands: stable, one running console each (ConsoleId)
   std::uint64_t incarnation = 0;  // this run's; 0: bridge::next_incarnation(UTC ms now) at create()
   std::string agent_id;    // the console's agent; "" announces none (an observer)
-  std::vector<std::string> agent_types{"Laptop"};
-  bool divide = true;            // announce AreaDivisionAlgorithm and divide assigned areas
+  std::vector<std::string> agent_types;        // its types (the app: the vocabulary's agent_type)
+  std::map<std::string, double> possesses;     // its capabilities (the app: that type's possesses)
+  std::optional<Pose> pose;                    // where it is (--pose); nullopt: none (announced 0, 0, 0)
+  bool divide = true;            // keep the divide capability and divide assigned areas
   std::size_t divide_parts = 0;  // 0: one strip per live agent able to patrol (at least 1)
   std::int64_t lease_ms = 500;
   std::int64_t resend_ms = 500;

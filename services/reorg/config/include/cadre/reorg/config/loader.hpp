@@ -5,6 +5,7 @@
 //   if (!org) { fmt::print(stderr, "{}\n", org.error().message); return 2; }
 //   auto team = config::load_team("config/teams/lab.yaml", *org);
 //   auto run = config::load_scenario("config/scenarios/lab-run.yaml", *org, &*team);
+//   auto file = config::load_organization_file("config/organizations/ied.yaml");  // + its console:
 //
 // The schema is config/README.md. Everything is checked here, before anything starts: unknown
 // keys, missing keys, types, ranges, names (with a suggestion within edit distance 2),
@@ -77,12 +78,92 @@ struct Scenario {
   SourceLocation where;
 };
 
-// validate(org)'s warnings go to `warnings` when given (errors fail the load).
+// The organization file's optional `console:` section (config/README.md): which of the
+// organization's names the operator console (operator_console/) acts on, so that no goal class,
+// event or parameter name of one organization is written in the console's code. Every part is
+// optional; a part left out makes the console commands that need it unavailable (the console says
+// so). Every name is checked against the file when it loads (a bad name is a load error naming
+// the file, the key and the name), so a loaded section never names something undeclared.
+struct ConsoleSection {
+  // `monitor AREA`: `event` is raised on an Active goal of class `goal` (the console's own when it
+  // holds one), with the operator's polygon as `area_param` and `params` for the event's other
+  // parameters (together: every parameter the event declares). A trigger from `goal` on `event`
+  // exists.
+  struct Monitor {
+    GoalClassId goal;
+    EventClassId event;
+    std::string area_param;
+    Params params;
+  };
+  // Goals whose parameters name an object (the objects view, the map's object marks): each
+  // declares `id_param` (a string) and, when not empty, `position_param` (a point). A goal of a
+  // `positive` class for an object makes it an IED (the wire's ObjectClass). Both names default
+  // to the `objects:` section's.
+  struct Objects {
+    std::vector<GoalClassId> goals;
+    std::vector<GoalClassId> positive;
+    std::string id_param;
+    std::string position_param;
+  };
+  // `identify OBJECT ied|inert`: an Active `goal` (one of the object goals) is a request awaiting
+  // the operator. `ied` raises `answer` on it, with the goal's values of the parameters the event
+  // declares (the goal declares them all, same types); `inert` reports the goal achieved.
+  struct Identify {
+    GoalClassId goal;
+    EventClassId answer;
+    std::vector<std::string> answer_params;  // the parameters `answer` declares (filled by the loader)
+  };
+  // The map: the polygon `area_param` of `monitored` goals is the monitored area, of `subareas`
+  // goals (not final) lettered subareas, named by their `name_param` ("" none).
+  struct Areas {
+    std::vector<GoalClassId> monitored;
+    std::vector<GoalClassId> subareas;
+    std::string area_param;
+    std::string name_param;
+  };
+  // The console's agent as area divider: a `goal` assigned to it (with polygon `area_param`) is
+  // split into strips, one `event` per strip (its `area_param` polygon and `name_param` string:
+  // A, B, C, ...), then reported achieved. The strips: one per live agent that possesses every
+  // capability the role `workers` requires (`worker_capabilities`). With --no-divide the console
+  // announces `capability` as 0. A trigger from `goal` on `event` exists.
+  struct Divide {
+    GoalClassId goal;
+    EventClassId event;
+    std::string area_param;
+    std::string name_param;
+    CapabilityId capability;
+    RoleId workers;
+    std::vector<CapabilityId> worker_capabilities;
+  };
+
+  AgentTypeId agent_type;  // the type the console's agent announces ("": the console announces none)
+  std::optional<Monitor> monitor;
+  std::optional<Objects> objects;
+  std::optional<Identify> identify;  // only with objects
+  std::optional<Areas> areas;
+  std::optional<Divide> divide;
+  SourceLocation where;
+};
+
+// An organization file: the organization and its console section (nullopt: the file has none).
+struct OrganizationFile {
+  Organization organization;
+  std::optional<ConsoleSection> console;
+};
+
+// validate(org)'s warnings go to `warnings` when given (errors fail the load). The `console:`
+// section is checked by these too (a bad one fails the load); load_organization_file keeps it.
 [[nodiscard]] Result<Organization> load_organization(const std::string& path,
                                                      std::vector<Diagnostic>* warnings = nullptr);
 [[nodiscard]] Result<Organization> parse_organization(std::string_view yaml_text,
                                                       const std::string& file_name,
                                                       std::vector<Diagnostic>* warnings = nullptr);
+
+[[nodiscard]] Result<OrganizationFile> load_organization_file(const std::string& path,
+                                                             std::vector<Diagnostic>* warnings = nullptr);
+[[nodiscard]] Result<OrganizationFile> parse_organization_file(std::string_view yaml_text,
+                                                              const std::string& file_name,
+                                                              std::vector<Diagnostic>* warnings = nullptr);
 
 // `warnings`: agents named by the organization's policies (pins, role restrictions) that are
 // not in this team.
