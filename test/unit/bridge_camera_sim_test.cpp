@@ -331,32 +331,45 @@ TEST(PoseAtCapture, DetectionsArePlacedWithinHalfAMetreWhileTheRobotDrivesAndTur
 
 // The system test's world: the patroller (config/robots/patroller.yaml) patrols the 8 x 8 m area
 // as the area divider gives it; its confirmed report of the IED is within half a metre of it.
-TEST(PoseAtCapture, TheDisposeWorldsIedIsReportedOnceWithinHalfAMetreOfIt) {
+// Returns the report's distance from the IED.
+double dispose_world_report(const Eigen::Vector3d& mount, const std::string& what) {
   auto spec = sim_world::load_world_file(kSrc + "/test/system/data/dispose-world.yaml");
-  ASSERT_TRUE(spec.has_value()) << spec.error().message;
+  EXPECT_TRUE(spec.has_value()) << spec.error().message;
   const Eigen::Vector2d ied = spec->objects.at(0).position;
   const bridge::RobotConfig cfg = patroller_config();
-  ASSERT_TRUE(cfg.patroller && cfg.devices.camera);
-  // The sim draws from the robot's origin; patroller.yaml's mount is 0.20 m ahead (a real P3-AT's):
-  // measured with the mount cadre-sim has.
-  CameraRig rig(std::move(*spec), 0, Eigen::Vector3d::Zero());
-  ASSERT_TRUE(rig.connect()) << rig.log();
+  EXPECT_TRUE(cfg.patroller && cfg.devices.camera);
+  CameraRig rig(std::move(*spec), 0, mount);
+  EXPECT_TRUE(rig.connect()) << rig.log();
   bridge::Patroller patroller{*cfg.patroller, bridge::ObjectIds{"patroller-1.1"}, cfg.navigation};
   const bridge::Polygon area{{0, 0}, {8, 0}, {8, 8}, {0, 8}};
-  ASSERT_TRUE(patroller.start({{"area_id", reorg::Value{std::string{"A"}}}, {"area", reorg::Value{bridge::to_model(area)}}}, rig.t_)
+  EXPECT_TRUE(patroller.start({{"area_id", reorg::Value{std::string{"A"}}}, {"area", reorg::Value{bridge::to_model(area)}}}, rig.t_)
                   .has_value());
-  rig.run(&patroller, 60s);
-  print("dispose world, Patroller", rig);
+  rig.run(&patroller, 30s);   // the IED is in view from the start
+  print(what, rig);
   std::vector<Eigen::Vector2d> reports;
   for (const auto& e : rig.events_) {
     if (e.cls.value() == "identify") reports.push_back(bridge::from_model(std::get<reorg::Point>(e.params.at("position"))));
   }
-  ASSERT_EQ(reports.size(), 1u) << rig.log();
-  EXPECT_LT((reports[0] - ied).norm(), kMaxError) << reports[0].transpose() << "\n" << rig.log();
+  EXPECT_EQ(reports.size(), 1u) << rig.log();
   EXPECT_LT(rig.at_capture.max(), kMaxError) << rig.at_capture.show();
-  if (std::getenv("CADRE_CAMERA_SIM_LOG") != nullptr) {
-    std::fprintf(stderr, "  report %.3f m from the IED\n%s", (reports[0] - ied).norm(), rig.log().c_str());
-  }
+  if (reports.empty()) return std::numeric_limits<double>::infinity();
+  const double off = (reports[0] - ied).norm();
+  if (std::getenv("CADRE_CAMERA_SIM_LOG") != nullptr) std::fprintf(stderr, "  report %.3f m from the IED\n", off);
+  return off;
+}
+
+TEST(PoseAtCapture, TheDisposeWorldsIedIsReportedOnceWithinHalfAMetreOfIt) {
+  // cadre-sim draws from the robot's origin: the mount it has.
+  EXPECT_LT(dispose_world_report(Eigen::Vector3d::Zero(), "dispose world, Patroller, mount 0"), kMaxError);
+}
+
+TEST(PoseAtCapture, WithPatrollerYamlsMountTheDisposeWorldsIedIsStillWithinHalfAMetre) {
+  // What the system test runs: patroller.yaml's mount is 0.20 m ahead (a real P3-AT's), which
+  // cadre-sim does not model, so every position is up to 0.20 m too far along the line of sight.
+  const bridge::RobotConfig cfg = patroller_config();
+  ASSERT_TRUE(cfg.devices.camera.has_value());
+  EXPECT_LT(dispose_world_report(cfg.devices.camera->mount, "dispose world, Patroller, patroller.yaml's mount"),
+            kMaxError);
 }
 
 }  // namespace

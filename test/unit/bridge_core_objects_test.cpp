@@ -19,6 +19,7 @@
 #include "cadre/bridge/nav_map.hpp"
 #include "cadre/bridge/pose_history.hpp"
 #include "cadre/bridge/role_control.hpp"
+#include "cadre/bridge/robot_config.hpp"
 #include "cadre/bridge/roles.hpp"
 
 namespace cadre::bridge {
@@ -385,6 +386,31 @@ TEST(ObjectIds, TwoPatrolGoalsOfOneBridgeNeverReuseAnId) {
   EXPECT_EQ(goals.size(), 2u) << "one object in each strip";
   EXPECT_NE(ids[0], ids[1]);
   for (const auto& id : ids) EXPECT_EQ(id.rfind("patroller-1.1766000000000-", 0), 0u) << id;
+}
+
+// --- robot file keys ------------------------------------------------------------------------
+
+TEST(PatrollerConfig, ConfirmationKeysHaveDefaultsAndAreChecked) {
+  const std::string head =
+      "robot: r1\nagent_types: [Patroller]\ndevices:\n  base: {tcp: \"h:1\"}\n  camera: {source: /dev/video0}\n"
+      "roles:\n  Patroller: ";
+  auto defaults = parse_robot_config(head + "{}\n", "robot.yaml", nullptr);
+  ASSERT_TRUE(defaults.has_value()) << defaults.error().message;
+  ASSERT_TRUE(defaults->patroller.has_value());
+  EXPECT_EQ(defaults->patroller->confirm_frames, 5);
+  EXPECT_EQ(defaults->patroller->confirm_hits, 3);
+  EXPECT_DOUBLE_EQ(defaults->patroller->confirm_gate, 0.5);
+  EXPECT_DOUBLE_EQ(defaults->patroller->obstacle_margin, 0.5);
+  auto set = parse_robot_config(head + "{confirm_frames: 8, confirm_hits: 4, confirm_gate: 0.7, obstacle_margin: 0.2}\n",
+                                "robot.yaml", nullptr);
+  ASSERT_TRUE(set.has_value()) << set.error().message;
+  EXPECT_EQ(set->patroller->confirm_frames, 8);
+  EXPECT_EQ(set->patroller->confirm_hits, 4);
+  EXPECT_DOUBLE_EQ(set->patroller->confirm_gate, 0.7);
+  EXPECT_DOUBLE_EQ(set->patroller->obstacle_margin, 0.2);
+  auto more = parse_robot_config(head + "{confirm_frames: 2, confirm_hits: 3}\n", "robot.yaml", nullptr);
+  ASSERT_FALSE(more.has_value());
+  EXPECT_NE(more.error().message.find("confirm_hits <= confirm_frames"), std::string::npos) << more.error().message;
 }
 
 // --- PoseHistory ------------------------------------------------------------------------------

@@ -10,8 +10,11 @@
 //
 // One loop, every tick_ms (default 20 ms): step the base driver (pose from odometry, offset by the
 // start pose and re-anchored after a reconnect, base_link.hpp; the link's events, handshake,
-// subtype and CONFIG logged; sonar, bumpers and stall flags to the roles' navigation), the payload bus (trace readings, gripper state, node health), read a camera frame
-// when one is ready (detector -> detections; health score); poll the link (assignments of the
+// subtype and CONFIG logged; sonar, bumpers and stall flags to the roles' navigation; the world
+// pose of each new SIP recorded with the time it was read, PoseHistory), the payload bus (trace
+// readings, gripper state, node health), take the camera frame the camera thread has read, if
+// any (stamped when it arrived; detector -> detections; health score), and place the pending
+// frame from the pose interpolated at its stamp once the SIP after it is in; poll the link (assignments of the
 // newest epoch, acks, the team, known objects); hand changed assignments to the RCC; tick the RCC
 // with the perception; send its velocity (or stop: no role drives), gripper and trace commands;
 // enqueue its events and outcomes in the outbox (persisted before they are sent) and send what is
@@ -29,7 +32,11 @@
 // (else create() fails, kIo), and the file is locked for the process's life (a second bridge of
 // the same id on it: kConflict). When the service refuses the outbox's incarnation, the outbox
 // starts a new one (logged) and the link follows it.
-// Thread-safety: one thread.
+// Threads: the loop's, and one that reads the camera (a source blocks until its next frame: on
+// the loop's thread it held the loop, and the pose read before the wait was older than the frame);
+// it hands over one read at a time and is joined on destruction (waiting for a read in progress,
+// at most the source's timeout, 1 s for cadre-sim). Thread-safety: create(), run() and tick()
+// from one thread.
 #pragma once
 
 #include <atomic>
