@@ -16,7 +16,10 @@
 # Usage: deploy/sim-team.sh [options] [SECONDS] (default 300); --help.
 #   --world NAME|FILE   a world of config/worlds/ (ied-lab: 5 robots, sim11: Figure 7's 11) or a file
 #   --time-scale S      the simulator runs S times faster than real time (default 1; the demo uses 3)
-#   --no-faults         no blackout, no kills
+#   --camera-hz R       every camera's frame rate in simulated time (default the world's, 5 Hz,
+#                       lowered so that all cameras together send at most 50 frames per real
+#                       second: cadre-sim renders them in one thread; sim11 at 3x: 1.5 Hz)
+#   --no-faults         no blackout, no kills, no pallet
 #   --report-json FILE  the report's summary as one JSON document (the system tests read it)
 #   --jsonl FILE        the whole timeline as JSON Lines;  --png FILE  a picture of the run
 #   --interactive       the timeline goes to $CADRE_SIM_DIR/timeline.txt, an interactive cadre-console
@@ -28,10 +31,11 @@
 # the DDS domain, $CADRE_BASE_PORT the simulator's first TCP port (the system tests set them).
 # Exit: 0 every IED disposed (or --interactive), 1 not within SECONDS, 2 bad usage.
 set -euo pipefail
+{   # read to the end before it runs: editing the file while a run goes on does not change that run
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${CADRE_BUILD_DIR:-$here/build}
 usage() { sed -n '2,/^set -euo/p' "${BASH_SOURCE[0]}" | sed '$d' | sed 's/^# \{0,1\}//'; }
-world=ied-lab scale=1 faults=true interactive=false report_json="" jsonl="" png=""
+world=ied-lab scale=1 faults=true interactive=false report_json="" jsonl="" png="" camera_hz=""
 need() { [ "$2" -ge 2 ] || { echo "sim-team.sh: $1 needs a value" >&2; exit 2; }; }
 while [ $# -gt 0 ]; do
   case $1 in
@@ -39,6 +43,7 @@ while [ $# -gt 0 ]; do
     --world) need "$1" $#; world=$2; shift 2 ;;
     --world=*) world=${1#--world=}; shift ;;
     --time-scale) need "$1" $#; scale=$2; shift 2 ;;
+    --camera-hz) need "$1" $#; camera_hz=$2; shift 2 ;;
     --no-faults) faults=false; shift ;;
     --report-json) need "$1" $#; report_json=$2; shift 2 ;;
     --jsonl) need "$1" $#; jsonl=$2; shift 2 ;;
@@ -51,6 +56,7 @@ done
 seconds=${1:-300}
 [[ $seconds =~ ^[0-9]+$ ]] || { echo "sim-team.sh: SECONDS must be a whole number" >&2; exit 2; }
 [[ $scale =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "sim-team.sh: --time-scale must be a number" >&2; exit 2; }
+scale_milli=$(awk -v s="$scale" 'BEGIN { printf "%d", s * 1000 }')
 case $world in
   */*|*.yaml) world_file=$world ;;
   *) world_file=$here/config/worlds/$world.yaml ;;
@@ -75,6 +81,14 @@ safe=$(sed -n 's/^safe_zone: *\[\(.*\)\] *$/\1/p' "$world_file" | tr -d ' []' | 
 read -r safe_x safe_y safe_r <<< "$safe"
 ieds=$(grep -c 'kind: ied' "$world_file" || true)
 patrollers=$(awk '$1 ~ /^patroller-/ && $5 ~ /camera/ {print $1}' <<< "$robots")
+cameras=0   # the cameras the bridges get (below: only robots with a Patroller behaviour)
+while read -r id _ _ _ devs; do
+  case ",$devs," in *,camera,*) grep -q '^  Patroller:' "$here/config/robots/${id%-*}.yaml" 2>/dev/null && cameras=$(( cameras + 1 )) ;; esac
+done <<< "$robots"
+world_hz=$(sed -n 's/^camera:.*rate_hz: *\([0-9.]*\).*/\1/p' "$world_file"); world_hz=${world_hz:-5}
+if [ -z "$camera_hz" ]; then
+  camera_hz=$(awk -v w="$world_hz" -v n="$cameras" -v s="$scale" 'BEGIN { r = w; if (n > 0 && n * r * s > 50) r = 50 / (n * s); printf "%.2f", r }')
+fi
 dir=${CADRE_SIM_DIR:-$(mktemp -d /tmp/cadre-sim-team.XXXXXX)}
 mkdir -p "$dir" "$dir/robots"
 rm -f "$dir/timeline.tsv" "$dir/sim.in" "$dir/sim.out"
@@ -86,18 +100,21 @@ pids=()
 # Also every other child (the `tail -F` of each follow pipeline outlives the rest of its pipeline).
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; pkill -P $$ 2>/dev/null || true; wait 2>/dev/null || true; }
 trap cleanup EXIT
-t0=$(date +%s%N)
-ms() { echo $(( ($(date +%s%N) - t0) / 1000000 )); }
+# Real ms since the team started, without a fork (bash 5's EPOCHREALTIME, microseconds): the
+# follow pipelines stamp every log line they pass on, and 11 bridges log a lot.
+now_us() { local t=${EPOCHREALTIME/[.,]/}; echo "$t"; }
+t0=$(now_us)
+ms() { local t=${EPOCHREALTIME/[.,]/}; REPLY=$(( (10#$t - 10#$t0) / 1000 )); }
 # One timeline entry: "MS<TAB>SOURCE<TAB>TEXT" in timeline.tsv (real ms since the team started),
 # and a readable line on stdout (or timeline.txt with --interactive).
 # note: the same, only in timeline.tsv (what is too chatty to read live: replans, each replica's
 # copy of an object report).
-note() { printf '%s\t%s\t%s\n' "$(ms)" "$1" "$2" >> "$dir/timeline.tsv"; }
+note() { ms; printf '%s\t%s\t%s\n' "$REPLY" "$1" "$2" >> "$dir/timeline.tsv"; }
 say() {
   local src=$1; shift
-  local t; t=$(ms)
+  ms; local t=$REPLY
   printf '%s\t%s\t%s\n' "$t" "$src" "$*" >> "$dir/timeline.tsv"
-  local line; line=$(awk -v t="$t" -v s="$src" -v m="$*" 'BEGIN { printf "%6.1fs  [%s] %s", t / 1000, s, m }')
+  local line; printf -v line '%4d.%ds  [%s] %s' $(( t / 1000 )) $(( t % 1000 / 100 )) "$src" "$*"
   if $interactive; then echo "$line" >> "$dir/timeline.txt"; else echo "$line"; fi
 }
 # Follows a log file: a timeline entry per line matching PATTERN, printed unless it matches QUIET.
@@ -137,11 +154,11 @@ done
 
 mkfifo "$dir/sim.in"
 sleep 100000 > "$dir/sim.in" & pids+=($!)
-"$build/robot_bridge/sim/app/cadre-sim" --world "$sim_world" --run-dir "$dir/sim" --time-scale "$scale" \
+"$build/robot_bridge/sim/app/cadre-sim" --world "$sim_world" --run-dir "$dir/sim" --time-scale "$scale" --camera-rate-hz "$camera_hz" \
   --base-port "$port" --status-ms 1000 < "$dir/sim.in" > "$dir/sim.out" 2> "$dir/sim.err" & pids+=($!)
 sim_pid=$!
 until grep -q '^ready' "$dir/sim.out" 2>/dev/null; do sleep 0.05; done
-say sim "ready: world $world_name ($ieds IEDs, $(grep -c 'kind: inert' "$world_file" || true) inert look-alikes, $(grep -c "on_map: *false" "$sim_world" || true) obstacles not on the map, $(grep -c . <<< "$robots") robots), time scale $scale; logs in $dir"
+say sim "ready: world $world_name ($ieds IEDs, $(grep -c 'kind: inert' "$world_file" || true) inert look-alikes, $(grep -c "on_map: *false" "$sim_world" || true) obstacles not on the map, $(grep -c . <<< "$robots") robots), time scale $scale, cameras at $camera_hz Hz; logs in $dir"
 sim() { echo "$*" > "$dir/sim.in"; }
 
 # Three replicas: one Raft cluster (r1, r2, r3), each with its own journal.
@@ -171,7 +188,14 @@ while read -r id x y theta devs; do
   cfg=${id%-*}
   [ -r "$dir/robots/$cfg.yaml" ] || { echo "sim-team.sh: robot $id: no config/robots/$cfg.yaml" >&2; exit 2; }
   devices=(--camera none --can none)
-  case ",$devs," in *,camera,*) devices[1]="sim:$dir/sim/$id.camera" ;; esac
+  # A camera only for a robot whose bridge has a Patroller behaviour (its robot file configures the
+  # role): sim11's identifier and defuser carry cameras in the world (the team file gives them
+  # SuspiciousObjectDetection), but with the capability the service hands them patrol strips their
+  # bridges cannot drive ("cannot pursue goal N: this robot has no behaviour for role 'Patroller'"),
+  # and those strips are never searched.
+  if grep -q '^  Patroller:' "$dir/robots/$cfg.yaml"; then
+    case ",$devs," in *,camera,*) devices[1]="sim:$dir/sim/$id.camera" ;; esac
+  fi
   case ",$devs," in *,trace_detector,*|*,gripper,*) devices[3]="sim:$dir/sim/$id.can" ;; esac
   "$build/robot_bridge/app/cadre-bridge" --robot "$dir/robots/$cfg.yaml" --org "$org" --id "$id" \
     --map "$world_file" --base "127.0.0.1:$(( port + i ))" --start-pose "$x,$y,$theta" \
@@ -210,11 +234,11 @@ until grep -q "applied .*'monitor" "$dir/operator.out" 2>/dev/null; do
   sleep 0.1
 done
 say operator "monitor $area (cadre-console --script $dir/operator.script)"
-t_monitor=$(ms)
+ms; t_monitor=$REPLY
 if [ -n "$reorg_at" ]; then
   # The console prints "applied #N 'reorganize full'" when the service took it.
-  ( tail -n +1 -F "$dir/operator.out" 2>/dev/null | grep --line-buffered -E "applied .*'reorganize" |
-      while IFS= read -r line; do say operator "reorganize full (after the camera is back)"; done ) & pids+=($!)
+  tail -n +1 -F "$dir/operator.out" 2>/dev/null | grep --line-buffered -E "applied .*'reorganize" |
+    while IFS= read -r line; do say operator "reorganize full (after the camera is back)"; done & pids+=($!)
 fi
 
 # The faults, at simulated seconds after the monitor.
@@ -231,10 +255,10 @@ if $interactive; then
 fi
 done_all=false
 next=0
-while (( $(ms) < seconds * 1000 )); do
-  sleep 0.2
+while ms; (( REPLY < seconds * 1000 )); do
+  sleep 0.5
   if [ -n "$interactive_pid" ] && ! kill -0 "$interactive_pid" 2>/dev/null; then break; fi
-  sim_elapsed=$(awk -v t="$(ms)" -v m="$t_monitor" -v s="$scale" 'BEGIN { printf "%d", (t - m) * s / 1000 }')
+  ms; sim_elapsed=$(( (REPLY - t_monitor) * scale_milli / 1000000 ))
   if (( next < ${#schedule[@]} )); then
     read -r at what <<< "${schedule[$next]}"
     if (( sim_elapsed >= at )); then
@@ -284,3 +308,4 @@ report=("$build/robot_bridge/sim/app/cadre-mission-report" --world "$sim_world" 
 [ -z "$png" ] || report+=(--png "$png")
 "${report[@]}" || true
 $done_all || [ -n "$interactive_pid" ]
+}; exit

@@ -33,3 +33,15 @@ target_compile_definitions(team_sim_test PRIVATE
   CADRE_BRIDGE="$<TARGET_FILE:cadre-bridge>")
 add_dependencies(team_sim_test cadre-reorgd cadre-test-agent cadre-sim cadre-bridge)
 include(${CMAKE_CURRENT_SOURCE_DIR}/console.cmake)
+
+# The whole IED mission as the demo runs it (deploy/sim-team.sh at 3x real time, faults on the
+# way), the lab world and sim11: every IED disposed, one IdentifyObject goal per object, no robot
+# blocked over 20 s, faults survived (mission_test.cpp). Each run is bounded by the script (270 s
+# and 300 s of real time) plus the report.
+cadre_add_test(NAME mission_test
+  SRCS mission_test.cpp
+  DEPS fmt::fmt nlohmann_json::nlohmann_json
+  LABELS system
+  TIMEOUT 590)
+target_compile_definitions(mission_test PRIVATE CADRE_BUILD_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(mission_test cadre-reorgd cadre-sim cadre-bridge cadre-console cadre-mission-report)

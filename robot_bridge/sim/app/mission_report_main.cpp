@@ -56,7 +56,8 @@ struct RobotSample {
 struct ObjectSample {
   std::string state;
   std::string carried_by;
-  double x = 0.0, y = 0.0;
+  double x = 0.0, y = 0.0;     // the newest position in this state
+  double x0 = 0.0, y0 = 0.0;   // where it entered this state
 };
 
 struct Run {
@@ -154,6 +155,8 @@ bool load(Run& r, const std::string& dir) {
       s.carried_by = o["carried_by"].is_string() ? o["carried_by"].get<std::string>() : "";
       s.x = o.value("x", 0.0);
       s.y = o.value("y", 0.0);
+      s.x0 = s.x;
+      s.y0 = s.y;
       const std::string id = o.value("id", std::string{});
       auto it = last.find(id);
       if (it == last.end() || it->second.state != s.state || it->second.carried_by != s.carried_by) {
@@ -382,7 +385,16 @@ json summarize(Run& r) {
       if (w.id == phys && w.kind == ObjectKind::kInert) inert_found.insert(phys);
     }
   }
-  s["inert"] = {{"present", inert}, {"identified", static_cast<int>(inert_found.size())}};
+  // Without the console's view: the machine identifications that said inert (bridge logs).
+  int inert_identified = static_cast<int>(inert_found.size());
+  if (!r.have_views) {
+    inert_identified = 0;
+    for (const auto& e : r.entries) {
+      if (is_robot(r, e.source) && starts_with(e.text, "achieved goal") && e.text.find("(inert") != std::string::npos) ++inert_identified;
+    }
+    inert_identified = std::min(inert_identified, inert);
+  }
+  s["inert"] = {{"present", inert}, {"identified", inert_identified}, {"from", r.have_views ? "objects view" : "bridge logs"}};
 
   // Faults and the team's reaction: the first goal started by another robot (a patroller's kill, a
   // black camera) or the next leader (the leader replica's kill).
@@ -510,7 +522,7 @@ std::vector<Line> timeline(const Run& r) {
     for (std::size_t k = 1; k < changes.size(); ++k) {
       const auto& [t, s] = changes[k];
       std::string what = s.state == "carried" && !s.carried_by.empty() ? "carried by " + s.carried_by : s.state;
-      out.push_back({r.real_of(t), t, "world", fmt::format("{} {} at ({:.1f}, {:.1f})", id, what, s.x, s.y)});
+      out.push_back({r.real_of(t), t, "world", fmt::format("{} {} at ({:.1f}, {:.1f})", id, what, s.x0, s.y0)});
     }
   }
   for (const auto& [id, v] : r.robots) {

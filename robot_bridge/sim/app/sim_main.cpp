@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   int tick_ms = 20;
   int status_ms = 0;
   double time_scale = 1.0;
+  double camera_rate_hz = 0.0;
   app.add_option("--world", world_file, "world file (config/worlds/*.yaml)")->required();
   app.add_option("--run-dir", cfg.run_dir, "directory for the Unix sockets")->capture_default_str();
   app.add_option("--base-port", cfg.base_port, "TCP port of robot 0; robot i uses base-port + i")
@@ -41,6 +42,9 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::Range(0, 3'600'000));
   app.add_option("--time-scale", time_scale, "simulated seconds per real second (1: real time)")
       ->capture_default_str()->check(CLI::Range(0.1, 10.0));
+  app.add_option("--camera-rate-hz", camera_rate_hz,
+                 "every camera's frame rate, simulated time (default: the world file's camera rate_hz)")
+      ->check(CLI::Range(0.1, 60.0));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -59,6 +63,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cadre-sim: %s\n", m.substr(0, m.find('\n')).c_str());
     return 2;
   }
+  if (camera_rate_hz > 0.0) spec->camera.rate_hz = camera_rate_hz;
   World world(std::move(*spec), Clock::now());   // t0 below is taken after: scaled time never precedes it
   auto server = SimServer::create(world, cfg);
   if (!server) {
