@@ -11,13 +11,23 @@
 // valid bound and compared as a tuple, never scalarized. A relaxation in which every agent uses
 // one role is the node's optimum.
 //
-// Branching: an agent the relaxation splits over roles (the one with most goals; then lowest
-// index), replaced by the first undecided agent of its equivalence class; the children give it
-// each role it could use for some goal, the split agent's main role first. Agents are
-// equivalent when they have the same potential for every (role, class), the same fixed load and
-// role, the same number of other current goals per (class, role), and no pin names them (then
-// any solution can be permuted among them without changing its value: goals of a class are
-// interchangeable); members are decided in index order and take roles in non-decreasing order.
+// Branching: the agent the relaxation splits over roles whose split gains most, replaced by the
+// first undecided agent b of its equivalence class. Agents are equivalent when they have the
+// same potential for every (role, class), the same fixed load and role, the same number of
+// other current goals per (class, role), and no pin names them (then any solution can be
+// permuted among them without changing its value: goals of a class are interchangeable, the
+// current ones of a (class, role) cell swapped with the other agent's); members are decided in
+// index order and take roles in non-decreasing order, so only one solution of each symmetric
+// set (the canonical one: roles sorted, an idle member counted with its predecessor's role) is
+// searched. The class's undecided members carry a role filter at_least_role(m): in the
+// relaxation they may use only roles >= m, which every canonical completion obeys, so the bound
+// stays valid and is tighter. A member b is branched on in two: b takes the smallest role lo it
+// may use (the later members lo or more), or no undecided member takes lo (all of them lo + 1 or
+// more); this is branching on how many members take each role, one role at a time, and one
+// relaxation bounds every larger role at once. The child whose roles the relaxation used goes
+// first. An agent alone in its class gets one child per role it could use for some goal, the
+// split agent's main role first. Roles another role dominates for the agent (no better on every
+// class it may get, not its current role) are never tried.
 //
 // Incumbents before the search: dives (fix every split agent to its main role, solve again,
 // until no agent is split) from the root relaxation and from the current assignment's roles.
@@ -206,6 +216,7 @@ class BranchAndBound {
   void symmetry() {
     const int agents = p_.agent_count();
     sym_prev_.assign(static_cast<std::size_t>(agents), kNone);
+    sym_next_.assign(static_cast<std::size_t>(agents), kNone);
     sym_first_.resize(static_cast<std::size_t>(agents));
     for (int a = 0; a < agents; ++a) sym_first_[static_cast<std::size_t>(a)] = a;
     if (!p_.class_only()) return;
@@ -246,6 +257,7 @@ class BranchAndBound {
       const auto [it, inserted] = last_of.emplace(std::move(sig), a);
       if (!inserted) {
         sym_prev_[static_cast<std::size_t>(a)] = it->second;
+        sym_next_[static_cast<std::size_t>(it->second)] = a;
         sym_first_[static_cast<std::size_t>(a)] = sym_first_[static_cast<std::size_t>(it->second)];
         it->second = a;
       }
@@ -354,10 +366,48 @@ class BranchAndBound {
   void push_children(std::vector<Node>& stack, const std::vector<int>& filter, const Eval& e) {
     // The first undecided member of the split agent's class (members are decided in order).
     int b = sym_first_[static_cast<std::size_t>(e.split)];
-    while (filter[static_cast<std::size_t>(b)] != kAnyRole) b = next_member(b);
+    while (!role_free(filter[static_cast<std::size_t>(b)])) b = next_member(b);
     int min_role = 0;
     if (const int prev = sym_prev_[static_cast<std::size_t>(b)]; prev != kNone) {
       min_role = std::max(0, filter[static_cast<std::size_t>(prev)]);
+    }
+    const auto bi = static_cast<std::size_t>(b);
+    const bool member = sym_prev_[bi] != kNone || sym_next_[bi] != kNone;
+    if (member) {
+      // The smallest role b may take, and whether any larger one remains.
+      int lo = kNone;
+      int next = kNone;
+      for (const int r : roles_[bi]) {
+        if (r < min_role || !role_allowed(filter[bi], r)) continue;
+        if (lo == kNone) {
+          lo = r;
+        } else if (next == kNone) {
+          next = r;
+        }
+      }
+      if (lo == kNone) return;
+      Node take{filter, e.value};  // b takes lo; the later members lo or more
+      take.filter[bi] = lo;
+      for (int x = next_member_or_none(b); x != kNone; x = next_member_or_none(x)) {
+        take.filter[static_cast<std::size_t>(x)] = at_least_role(lo);
+      }
+      if (next == kNone) {
+        stack.push_back(std::move(take));
+        return;
+      }
+      Node skip{filter, e.value};  // no undecided member takes lo
+      for (int x = b; x != kNone; x = next_member_or_none(x)) skip.filter[static_cast<std::size_t>(x)] = at_least_role(next);
+      // The relaxation's use of lo by the class's undecided members decides which goes first.
+      Score used = 0;
+      for (int x = b; x != kNone; x = next_member_or_none(x)) used += role_sum_of(e, static_cast<std::size_t>(x), lo);
+      if (used > 0) {
+        stack.push_back(std::move(skip));
+        stack.push_back(std::move(take));
+      } else {
+        stack.push_back(std::move(take));
+        stack.push_back(std::move(skip));
+      }
+      return;
     }
     // Children in search order: the split agent's roles by the potential it gave them, then the
     // rest by index; pushed in reverse so the first is explored first.
@@ -371,6 +421,11 @@ class BranchAndBound {
     for (auto it = order.rbegin(); it != order.rend(); ++it) {
       Node child{filter, e.value};
       child.filter[static_cast<std::size_t>(b)] = it->second;
+      // The class's undecided members come later and take no smaller role: their relaxation
+      // may use only roles from this one up (a tighter bound, same canonical solutions).
+      for (int x = next_member_or_none(b); x != kNone; x = next_member_or_none(x)) {
+        child.filter[static_cast<std::size_t>(x)] = at_least_role(it->second);
+      }
       stack.push_back(std::move(child));
     }
   }
@@ -381,12 +436,11 @@ class BranchAndBound {
 
   // The next member of a's equivalence class after a, in index order.
   [[nodiscard]] int next_member(int a) const {
-    for (int x = a + 1; x < p_.agent_count(); ++x) {
-      if (sym_prev_[static_cast<std::size_t>(x)] == a) return x;
-    }
-    CADRE_EXPECTS(false);  // a decided member always has an undecided one after it here
-    return kNone;
+    const int x = next_member_or_none(a);
+    CADRE_EXPECTS(x != kNone);  // a decided member always has an undecided one after it here
+    return x;
   }
+  [[nodiscard]] int next_member_or_none(int a) const { return sym_next_[static_cast<std::size_t>(a)]; }
 
   const Prepared& p_;
   std::int64_t limit_;
@@ -394,6 +448,7 @@ class BranchAndBound {
   std::int64_t work_ = 0;
   std::vector<std::vector<int>> roles_;
   std::vector<int> sym_prev_;
+  std::vector<int> sym_next_;
   std::vector<int> sym_first_;
   bool have_incumbent_ = false;
   Value incumbent_;

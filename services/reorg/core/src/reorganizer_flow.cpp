@@ -172,8 +172,7 @@ class FlowSolver {
  private:
   [[nodiscard]] bool role_ok(int a, int r) const {
     if (filter_ == nullptr) return true;
-    const int f = (*filter_)[static_cast<std::size_t>(a)];
-    return f == kAnyRole || f == r;
+    return role_allowed((*filter_)[static_cast<std::size_t>(a)], r);
   }
 
   // The best potential of agent a for goal g (ties: the smallest role id), under the filter.

@@ -20,6 +20,13 @@ inline constexpr int kNone = -1;        // no agent / role / pin
 inline constexpr int kPinnedAway = -2;  // goal_pin: pinned to an agent that is not live
 inline constexpr int kAnyRole = -1;     // role filter: any role
 inline constexpr int kNoRole = -2;      // role filter: the agent may take nothing
+// Role filter: at_least_role(r) lets the agent use any role with index >= r (the one-role
+// search's undecided members of a class of equal agents).
+inline constexpr int at_least_role(int r) { return -3 - r; }
+// True when filter value f lets the agent use role r.
+inline constexpr bool role_allowed(int f, int r) { return f == kAnyRole || f == r || (f <= -3 && r >= -3 - f); }
+// True when f leaves the agent's role open (kAnyRole or at_least_role).
+inline constexpr bool role_free(int f) { return f == kAnyRole || f <= -3; }
 
 // One goal's place in a solution (indices into Prepared).
 struct Pick {
@@ -136,8 +143,8 @@ class Prepared {
 // The solvers. Each returns one pick per goal (fixed goals included) that is optimal under the
 // guarantee of reorganizer.hpp.
 //
-// solve_flow: without one_role_per_agent. `role_filter` (one entry per agent: kAnyRole, kNoRole
-// or a role index) restricts the roles an agent may use; the MIP uses it to finish its answer.
+// solve_flow: without one_role_per_agent. `role_filter` (one entry per agent: kAnyRole, kNoRole,
+// a role index or at_least_role(r)) restricts the roles an agent may use; the MIP uses it to finish its answer.
 // `below` (branch and bound): when stage 1's oaf is below *below, stop there and return no
 // picks (an empty vector), since the answer cannot beat the caller's incumbent.
 [[nodiscard]] Result<std::vector<Pick>> solve_flow(const Prepared& p,

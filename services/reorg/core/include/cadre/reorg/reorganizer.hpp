@@ -51,9 +51,11 @@
 // other agents free to use any role per goal (a relaxation: lexicographically at least as good
 // as every completion on oaf, kept and workload). A relaxation that already gives every agent
 // one role is the node's optimum. Branching: the first-undecided agent of the equivalence class
-// (equal potentials for every role and class, equal current goals per class and role, no pin) of an agent
-// the relaxation gives two roles; equal agents take roles in non-decreasing order (symmetry
-// broken). Incumbents: dives that fix each split agent to its main role, from the relaxation
+// (equal potentials for every role and class, equal fixed load and role, equal current goals
+// per class and role, no pin) of an agent the relaxation gives two roles; equal agents take
+// roles in non-decreasing order (symmetry broken), the undecided ones restricted in the bound to
+// roles no smaller than the last decided one's, and a member is branched on as "takes the
+// smallest role left" or "no undecided member takes it" (counts per role). Incumbents: dives that fix each split agent to its main role, from the relaxation
 // and from the current assignment (warm start). The answer is the flow restricted to the
 // best roles found, so it is exact for those roles and follows the tie rules above.
 // The search is limited in work, never in time: `work_limit` flow solves (nodes), plus at most
