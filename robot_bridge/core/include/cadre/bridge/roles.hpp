@@ -5,13 +5,15 @@
 //
 // Patroller (PatrolArea{area_id, area}): walks a boustrophedon coverage path over its area
 //   (geometry.hpp) with pure pursuit; for each confident detection of a camera frame it computes
-//   the object's world position from the frame's pose, camera mount, bearing and range. Left out:
+//   the object's world position from the pose at the frame's capture (Perception::frame_pose),
+//   camera mount, bearing and range. Left out:
 //   detections on or within obstacle_margin of an obstacle of the known map (the map's things are
 //   not suspicious; logged once per obstacle), within dedupe_radius of an object it or anyone else
 //   already reported (that object), and, with only_in_area, outside its area (left to that
 //   area's patroller). The rest are confirmed over frames (detection_confirm.hpp: confirm_hits of
 //   the last confirm_frames within confirm_gate); a confirmed one raises identify{object, position}
-//   once, at the mean of its confirming positions, and logs that mean with their spread. After a
+//   once, at the mean of its confirming positions, and logs it with their covariance's sigma
+//   (also in its ObjectNote: the identify event has no parameter for it). After a
 //   pass it starts again and yields the base to a role of equal priority (repeat), or reports
 //   achieved (repeat: false). What it reported stays reported across passes (not across goals).
 // MachineIdentifier (MachineIdentification{object, position}): drives to `standoff` from the
