@@ -369,7 +369,7 @@ TEST(BadOrganization, UnknownTopLevelKeySuggestsTheClosest) {
   EXPECT_THAT(msg,
               HasSubstr("org.yaml:18:1: error: unknown key 'agent_type' in the organization file, expected "
                         "one of: organization, description, capabilities, events, goals, roles, agent_types, "
-                        "policies, objects; did you mean 'agent_types'?"));
+                        "policies, objects, console; did you mean 'agent_types'?"));
   EXPECT_THAT(msg, HasSubstr("org.yaml:1:1: error: missing key 'agent_types' in the organization file"));
 }
 
