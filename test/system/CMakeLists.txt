@@ -37,7 +37,8 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/console.cmake)
 # The whole IED mission as the demo runs it (deploy/sim-team.sh at 3x real time, faults on the
 # way), the lab world and sim11: every IED disposed, one IdentifyObject goal per object, no robot
 # blocked over 20 s, faults survived (mission_test.cpp). Each run is bounded by the script (270 s
-# and 300 s of real time) plus the report.
+# and 300 s of real time) plus the report. The sim11 test is disabled until that mission
+# completes (mission_test.cpp says why).
 cadre_add_test(NAME mission_test
   SRCS mission_test.cpp
   DEPS fmt::fmt nlohmann_json::nlohmann_json
