@@ -3,6 +3,7 @@
 // console id) or of an older term do not complete a command; a refusal (min_incarnation) starts a
 // new incarnation, renumbers the queued commands from 1 and resends them; their outcomes keep the
 // numbers submit() gave. Samples are delivered (acknowledged by the node's reader) before a poll.
+// And the console's agent announces the types, possesses and pose it is configured with.
 #include "cadre/console/dds/console_node.hpp"
 
 #include <chrono>
@@ -173,6 +174,61 @@ TEST_F(ConsoleNodeTest, ARefusalRenumbersTheQueuedCommandsUnderANewIncarnation) 
   bool noted = false;
   for (const auto& e : model_->events()) noted = noted || e.kind == EventKind::kIncarnation;
   EXPECT_TRUE(noted) << "the renewal is shown to the operator";
+}
+
+// The console's agent announces the types, possesses and pose it is given (the app: the
+// organization's console.agent_type, that type's possesses, --pose); the model knows whether it
+// has a pose (the map leaves it out without one).
+TEST(ConsoleNodeAgent, TheConsolesAgentAnnouncesItsTypePossessesAndPose) {
+  const std::uint32_t domain = cadre::testing::unique_domain_id();
+  Model model{"laptop", now_ms()};
+  NodeConfig c;
+  c.console_id = kId;
+  c.incarnation = kInc;
+  c.domain_id = domain;
+  c.agent_id = "laptop";
+  c.agent_types = {"Operator"};
+  c.possesses = {{"Talk", 1.0}, {"Map", 0.5}};
+  c.pose = Pose{3.5, -2.0, 0.25};
+  auto node = ConsoleNode::create(c, model);
+  ASSERT_TRUE(node.has_value()) << node.error().message;
+  ASSERT_TRUE(model.own_pose().has_value());
+  EXPECT_EQ(model.own_pose()->x, 3.5);
+
+  auto pp = cd::Participant::create(domain);
+  ASSERT_TRUE(pp.has_value());
+  auto topic = cd::Topic<cadre_AgentState>::create(*pp, cd::kAgentsTopic, cadre_AgentState_desc,
+                                                   cd::profiles::state_topic());
+  ASSERT_TRUE(topic.has_value());
+  auto reader = cd::Reader<cadre_AgentState>::create(*pp, *topic);
+  ASSERT_TRUE(reader.has_value());
+  std::optional<wire::AgentStateMessage> seen;
+  const auto until = std::chrono::steady_clock::now() + kTimeout;  // a bound, never an expected latency
+  while (!seen && std::chrono::steady_clock::now() < until) {
+    ASSERT_TRUE((*node)->poll(now_ms()).has_value());
+    (void)reader->for_each_taken([&](auto s) {
+      if (!s.valid()) return;
+      if (auto m = wire::from_wire(s.data()); m && m->agent.id.value() == "laptop") seen = std::move(*m);
+    });
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_TRUE(seen.has_value()) << "the console's agent was not announced";
+  EXPECT_EQ(seen->pose.x, 3.5);
+  EXPECT_EQ(seen->pose.y, -2.0);
+  EXPECT_EQ(seen->pose.theta, 0.25);
+  ASSERT_EQ(seen->agent.types.size(), 1u);
+  EXPECT_EQ(seen->agent.types[0].value(), "Operator");
+  EXPECT_EQ(seen->agent.possesses.size(), 2u);
+  EXPECT_EQ(seen->agent.possesses.at(cadre::reorg::CapabilityId{"Map"}), 0.5);
+
+  // Without a pose: the model is told so.
+  Model bare{"laptop-2", now_ms()};
+  c.agent_id = "laptop-2";
+  c.console_id = kId + "/2";
+  c.pose.reset();
+  auto other = ConsoleNode::create(c, bare);
+  ASSERT_TRUE(other.has_value()) << other.error().message;
+  EXPECT_FALSE(bare.own_pose().has_value());
 }
 
 }  // namespace

@@ -248,7 +248,9 @@ std::vector<ObjectView> Model::objects() const {
   };
   const GoalInfo* none = nullptr;
   std::vector<ObjectView> out;
-  for (const auto& [id, a] : acc) {
+  for (const auto& entry : acc) {  // no structured binding: clang 14 cannot capture those (`of`)
+    const std::string& id = entry.first;
+    const Acc& a = entry.second;
     ObjectView v;
     v.id = id;
     v.position = a.position;

@@ -277,7 +277,8 @@ struct ConsoleNode::Impl {
       divided.insert(g);
       std::size_t parts = config.divide_parts;
       if (parts == 0) {
-        for (const auto& [id, ag] : model->agents()) {
+        for (const auto& entry : model->agents()) {  // not a structured binding: clang 14 cannot capture those
+          const AgentInfo& ag = entry.second;
           const bool able = std::all_of(d->worker_capabilities.begin(), d->worker_capabilities.end(), [&](const auto& c) {
             auto p = ag.possesses.find(c.value());
             return p != ag.possesses.end() && p->second > 0;
