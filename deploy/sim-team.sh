@@ -226,7 +226,7 @@ if $faults; then reorg_at=$(awk -v s="$scale" 'BEGIN { printf "%d", 80 * 1000 / 
   if [ -n "$reorg_at" ]; then echo "sleep $reorg_at"; echo "reorganize full"; fi
   for _ in $(seq 144); do echo "sleep 600000"; done
 } > "$dir/operator.script"
-"$build/operator_console/app/cadre-console" --agent --id laptop --domain "$domain" --wait-ms 60000 \
+"$build/operator_console/app/cadre-console" --org "$org" --agent --id laptop --domain "$domain" --wait-ms 60000 \
   --script "$dir/operator.script" > "$dir/operator.out" 2> "$dir/operator.err" & pids+=($!)
 operator_pid=$!
 until grep -q "applied .*'monitor" "$dir/operator.out" 2>/dev/null; do
@@ -251,7 +251,7 @@ fi
 interactive_pid=""
 if $interactive; then
   echo "The team runs (time scale $scale); its timeline: $dir/timeline.txt. 'quit' ends it all."
-  "$build/operator_console/app/cadre-console" --no-agent --domain "$domain" </dev/tty >/dev/tty 2>&1 & interactive_pid=$!
+  "$build/operator_console/app/cadre-console" --org "$org" --no-agent --domain "$domain" </dev/tty >/dev/tty 2>&1 & interactive_pid=$!
 fi
 done_all=false
 next=0
@@ -300,7 +300,7 @@ for id in r1 r2 r3; do cost "$id" "${replica_pid[$id]}"; done
 cost cadre-sim "$sim_pid"
 cost operator "$operator_pid"
 # The service's goals and objects as the console sees them, for the report.
-"$build/operator_console/app/cadre-console" --domain "$domain" --wait-ms 10000 --json \
+"$build/operator_console/app/cadre-console" --org "$org" --domain "$domain" --wait-ms 10000 --json \
   --exec "goals; objects; assignments" > "$dir/views.jsonl" 2> "$dir/views.err" || true
 report=("$build/robot_bridge/sim/app/cadre-mission-report" --world "$sim_world" --run-dir "$dir" --time-scale "$scale")
 [ -z "$report_json" ] || report+=(--summary-json "$report_json")
