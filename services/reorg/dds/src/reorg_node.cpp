@@ -487,12 +487,16 @@ Result<ReorgNode::Impl::LeaderWriters> ReorgNode::Impl::leader_writers(std::uint
 }
 
 // A follower keeps idle writers for the next term ready (see LeaderWriters); a leader none.
+// Made for term t + 1 while it follows a known leader of term t, and kept while no leader is
+// known: a candidate has already moved to t + 1 (or beyond, after a split vote) by the time
+// it wins, and a standby set for a term it does not win is simply not used (become_leader).
 Result<void> ReorgNode::Impl::prepare_standby(std::uint64_t term) {
   if (led_term != 0 || !config.standby_writers) {
     standby.reset();
     return {};
   }
   if (term == 0 || (standby && standby->term == term + 1)) return {};
+  if (standby && consensus().leader_name().empty()) return {};  // an election: keep it
   standby.reset();
   auto w = leader_writers(term + 1);
   if (!w) return std::unexpected(w.error());
