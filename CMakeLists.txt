@@ -56,15 +56,20 @@ endfunction()
 
 # cadre_add_test(NAME n SRCS ... DEPS ... LABELS ... [TIMEOUT s]) -> GoogleTest binary under CTest
 function(cadre_add_test)
-  cmake_parse_arguments(A "" "NAME;TIMEOUT" "SRCS;DEPS;LABELS" ${ARGN})
+  # RUN_SERIAL: CTest runs the test alone (a whole team in simulation needs the machine's cores).
+  cmake_parse_arguments(A "RUN_SERIAL" "NAME;TIMEOUT" "SRCS;DEPS;LABELS" ${ARGN})
   if(NOT A_TIMEOUT)
     set(A_TIMEOUT 120)
+  endif()
+  set(serial "")
+  if(A_RUN_SERIAL)
+    set(serial RUN_SERIAL TRUE)
   endif()
   add_executable(${A_NAME} ${A_SRCS})
   target_link_libraries(${A_NAME} PRIVATE ${A_DEPS} GTest::gtest_main GTest::gmock)
   target_compile_definitions(${A_NAME} PRIVATE CADRE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   cadre_apply_flags(${A_NAME})
-  gtest_discover_tests(${A_NAME} PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT}
+  gtest_discover_tests(${A_NAME} PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT} ${serial}
                        DISCOVERY_TIMEOUT 60)
   # One target per label (cadre_unit_tests, ...), so that a pass over one tier builds only it.
   foreach(label ${A_LABELS})

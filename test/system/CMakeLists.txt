@@ -43,6 +43,8 @@ cadre_add_test(NAME mission_test
   SRCS mission_test.cpp
   DEPS fmt::fmt nlohmann_json::nlohmann_json
   LABELS system
-  TIMEOUT 590)
+  TIMEOUT 590
+  RUN_SERIAL)  # alone: the team's bridges and cadre-sim take most of two cores, and agents' 500 ms
+               # liveliness leases expire on a machine loaded past that (agents lost, goals moved)
 target_compile_definitions(mission_test PRIVATE CADRE_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(mission_test cadre-reorgd cadre-sim cadre-bridge cadre-console cadre-mission-report)
