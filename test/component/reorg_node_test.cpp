@@ -413,6 +413,16 @@ TEST_F(ReorgNodeClusterTest, OnlyTheLeaderReadsEventsAndTheNextLeaderAcksUnderIt
   EXPECT_EQ(acks_seen_.back().rejected_seq, 2u);  // teleport is no event class: rejected, once
   // The laptop's goal was taken over under the new term.
   EXPECT_TRUE(pump([&] { return assigned_.at(goal_of("InteractWithUser")).epoch == term_of(second); })) << log_text();
+  // Elected in the term after the one it followed, the new leader published through the
+  // writers it had opened in advance (standby writers); after a split vote it opens new ones.
+  if (term_of(second) == first_term + 1) {
+    const std::string text = log_text();
+    const std::string key = "leader of term " + std::to_string(term_of(second)) + ": publishing";
+    const auto at = text.find(key);
+    ASSERT_NE(at, std::string::npos) << text;
+    const std::string line = text.substr(at, text.find('\n', at) - at);
+    EXPECT_NE(line.find("(writers opened in the previous term)"), std::string::npos) << line;
+  }
 }
 
 // An operator's Raft membership changes, as cadre-console sends them: r4 starts with --join
