@@ -58,6 +58,10 @@ class PtyConsole {
     ASSERT_EQ(::write(master_, keys.data(), keys.size()), static_cast<ssize_t>(keys.size()));
   }
   [[nodiscard]] bool shows(const std::string& text) const { return screen_.find(text) != std::string::npos; }
+  // Whether `text` was written at or after output offset `from` (screen().size() at some point).
+  [[nodiscard]] bool shows_after(std::size_t from, const std::string& text) const {
+    return screen_.find(text, from) != std::string::npos;
+  }
   [[nodiscard]] const std::string& screen() const { return screen_; }
   int wait_exit(std::chrono::milliseconds bound) {
     const auto until = std::chrono::steady_clock::now() + bound;
@@ -194,10 +198,16 @@ TEST_F(ConsoleSystemTest, AnOperatorMonitorsIdentifiesAndWatchesAReorganizationF
   EXPECT_NE(goals.out.find("DefuseIED object=o1"), std::string::npos) << goals.out;
   EXPECT_NE(goals.out.find("o1"), std::string::npos) << goals.out;
 
-  // kill -9 a patroller: the console's events say it was lost and the team reorganized.
+  // kill -9 a patroller: the console's events say it was lost and the team reorganized: p2's
+  // goals went to others. The service and the console each see p2's liveliness end; when the
+  // service's new assignments reach the console first (a loaded machine: seen in CI, 0.1 s
+  // apart), the reorganization is shown before the loss and without "(lost p2)".
+  const std::size_t before_kill = console.screen().size();
   patrollers[1]->signal(SIGKILL);
-  ASSERT_TRUE(wait_all([&] { return console.shows("agent lost: p2") && console.shows("reorganized (lost p2)"); }))
-      << "the console did not show the loss and the reorganization";
+  ASSERT_TRUE(wait_all([&] {
+    return console.shows_after(before_kill, "agent lost: p2") &&
+           (console.shows_after(before_kill, "reorganized (lost p2)") || console.shows_after(before_kill, " p2 -> p"));
+  })) << "the console did not show the loss and the reorganization";
   console.type("live off");
   console.type("events");
   ASSERT_TRUE(wait_all([&] { return console.shows("] agent lost: p2"); }));
