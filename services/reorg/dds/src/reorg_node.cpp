@@ -111,7 +111,7 @@ struct ReorgNode::Impl {
   std::optional<cd::Writer<cadre_ObjectReport>> objects_writer;  // the leader's: the team's object table
   std::optional<cd::Writer<cadre_ReplicaStatus>> status_writer;
   std::optional<cd::Writer<cadre_RaftMessage>> raft_writer;
-  // A follower's writers for the term after the one it follows (standby_term), idle: readers
+  // A follower's writers for the term after the one it follows (LeaderWriters::term), idle: readers
   // match them long before a failover, so a leader of that term publishes at once instead of
   // waiting for discovery and a heartbeat/NACK round (the tail of the failover time). An idle
   // writer owns no instance (exclusive ownership goes to writers that wrote one), so a strength
