@@ -1,5 +1,11 @@
 # cadre: runtime models (GMoDS + OMACS) for self-reorganizing robot teams.
 cmake_minimum_required(VERSION 3.25)
+# RelWithDebInfo with line tables only (-g1): backtraces, perf's DWARF call graphs and sanitizer
+# reports keep file:line, and a clean build compiles about a third faster than with -g
+# (test/unit/reorganizer_test.cpp: 13.8 s against 20.8 s). Set before project() so a cache value
+# given on the command line still wins.
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1 -DNDEBUG" CACHE STRING "C++ flags for RelWithDebInfo")
+set(CMAKE_C_FLAGS_RELWITHDEBINFO "-O2 -g1 -DNDEBUG" CACHE STRING "C flags for RelWithDebInfo")
 project(cadre VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 23)
