@@ -145,7 +145,10 @@ policies:
   assignment:                                   # no limit on goals per agent; an agent may play several roles
     one_role_per_agent: false
   reorganization:
-    least_workload: true                        # section 4: new goals go to the agent with the fewest assignments
+    least_workload: true                        # section 4: new goals go to the agent with the fewest assignments;
+                                                # an agent that recovers (comes back, a capability improves) or the
+                                                # operator's `reorganize full` rebalances: goals taken over while it
+                                                # was away go back to it at no loss of oaf (services/reorg/README.md)
     stability: true
     on_change: partial
   behavioural:

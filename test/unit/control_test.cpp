@@ -1,6 +1,8 @@
 // Organizational reasoning: when the Control Component reorganizes, and what it reports.
 #include "cadre/reorg/control.hpp"
 
+#include <map>
+
 #include <gtest/gtest.h>
 
 #include "cadre/testing/models.hpp"
@@ -246,6 +248,119 @@ TEST_F(Control, PinnedGoalMovesToItsAgentAndForbiddenRoleIsLeft) {
   EXPECT_NE(assignment_of(p0)->agent.value(), other);
   ASSERT_TRUE(cc_.apply(AllowRole{RoleId{"Patroller"}, AgentId{other}}));
   EXPECT_FALSE(cc_.apply(AllowRole{RoleId{"Patroller"}, AgentId{other}}));
+}
+
+// Goals per agent, for the workload tests.
+std::map<std::string, int> loads(const ControlComponent& cc) {
+  std::map<std::string, int> out;
+  for (const auto& a : cc.assignments()) ++out[a.agent.value()];
+  return out;
+}
+
+// Issue 13: a patroller that comes back (its bridge restarted, its camera sees again) got none
+// of its strips back: stability kept them with the one that took them over, even after the
+// operator's `reorganize full`. Under least_workload a recovery rebalances.
+TEST_F(Control, AReturningAgentGetsWorkBackFromTheOneThatTookItOver) {
+  ASSERT_TRUE(cc_.apply(AgentJoined{make(cc_.organization(), "r3", "Robot")}));
+  patrols(3);
+  EXPECT_EQ(loads(cc_), (std::map<std::string, int>{{"laptop", 2}, {"r1", 1}, {"r2", 1}, {"r3", 1}}));
+  ASSERT_TRUE(cc_.apply(AgentLost{AgentId{"r2"}}));
+  ASSERT_TRUE(cc_.apply(AgentLost{AgentId{"r3"}}));
+  EXPECT_EQ(loads(cc_)["r1"], 3);
+  const auto kept = cc_.assignments();
+  auto back = cc_.apply(AgentJoined{make(cc_.organization(), "r2", "Robot")});
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->mode, StepMode::kFull);
+  EXPECT_EQ(back->rebalanced, 1);
+  EXPECT_EQ(loads(cc_)["r1"], 2);
+  EXPECT_EQ(loads(cc_)["r2"], 1);
+  // Only the moved goal changed hands: the two r1 keeps are where they were.
+  ASSERT_EQ(back->added.size(), 1U);
+  EXPECT_EQ(back->added[0].agent.value(), "r2");
+  for (const auto& a : cc_.assignments()) {
+    if (a.agent.value() != "r2") {
+      EXPECT_NE(std::find(kept.begin(), kept.end(), a), kept.end());
+    }
+  }
+  ASSERT_TRUE(cc_.apply(AgentJoined{make(cc_.organization(), "r3", "Robot")}));
+  EXPECT_EQ(loads(cc_), (std::map<std::string, int>{{"laptop", 2}, {"r1", 1}, {"r2", 1}, {"r3", 1}}));
+  EXPECT_EQ(cc_.oaf(), 5 * kScoreOne);
+}
+
+TEST_F(Control, ARecoveredCapabilityTakesWorkBack) {
+  ASSERT_TRUE(cc_.apply(AgentJoined{make(cc_.organization(), "r3", "Robot")}));
+  patrols(3);
+  ASSERT_TRUE(cc_.apply(PossessesChanged{AgentId{"r2"}, CapabilityId{"move"}, 0.0}));  // camera black
+  ASSERT_TRUE(cc_.apply(AgentLost{AgentId{"r3"}}));
+  EXPECT_EQ(loads(cc_)["r1"], 3);
+  EXPECT_EQ(loads(cc_).count("r2"), 0U);
+  auto r = cc_.apply(PossessesChanged{AgentId{"r2"}, CapabilityId{"move"}, 1.0});
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->rebalanced, 1);
+  EXPECT_EQ(loads(cc_)["r1"], 2);
+  EXPECT_EQ(loads(cc_)["r2"], 1);
+  // And the returning r3 takes one more.
+  ASSERT_TRUE(cc_.apply(AgentJoined{make(cc_.organization(), "r3", "Robot")}));
+  EXPECT_EQ(loads(cc_)["r1"], 1);
+}
+
+TEST_F(Control, AnAgentAtALowerPotentialGetsNothingByRebalancing) {
+  patrols(2);
+  ASSERT_TRUE(cc_.apply(AgentLost{AgentId{"r2"}}));
+  EXPECT_EQ(loads(cc_)["r1"], 2);
+  Agent weak = make(cc_.organization(), "r2", "Robot");
+  weak.possesses[CapabilityId{"move"}] = 0.5;
+  auto r = cc_.apply(AgentJoined{weak});
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->rebalanced, 0);
+  EXPECT_EQ(loads(cc_)["r1"], 2);
+  EXPECT_EQ(cc_.oaf(), 4 * kScoreOne);
+}
+
+TEST_F(Control, TheOperatorsFullReorganizationBalancesTheWorkload) {
+  patrols(4);
+  // Every patrol pinned to r1, then unpinned: r1 holds all four and nothing recovered.
+  std::vector<GoalId> patrol_goals;
+  for (GoalId id : cc_.goals().active_leaves()) {
+    if (cc_.goals().find(id)->cls.value() == "Patrol") patrol_goals.push_back(id);
+  }
+  ASSERT_EQ(patrol_goals.size(), 4U);
+  for (GoalId g : patrol_goals) ASSERT_TRUE(cc_.apply(PinGoal{g, AgentId{"r1"}}));
+  for (GoalId g : patrol_goals) ASSERT_TRUE(cc_.apply(UnpinGoal{g}));
+  EXPECT_EQ(loads(cc_)["r1"], 4);
+  auto partial = cc_.apply(Reorganize{ReorgMode::kPartial});
+  ASSERT_TRUE(partial);
+  EXPECT_EQ(loads(cc_)["r1"], 4);  // partial keeps every valid assignment
+  auto full = cc_.apply(Reorganize{ReorgMode::kFull});
+  ASSERT_TRUE(full);
+  EXPECT_EQ(full->rebalanced, 2);
+  EXPECT_EQ(loads(cc_)["r1"], 2);
+  EXPECT_EQ(loads(cc_)["r2"], 2);
+}
+
+TEST(ControlPolicies, WithoutLeastWorkloadARecoveredAgentGetsNothingBack) {
+  Organization org = patrol_org();
+  org.policies.reorganization.least_workload = false;
+  ControlComponent cc{org};
+  ASSERT_TRUE(cc.add_agent(make(org, "laptop", "Laptop")));
+  ASSERT_TRUE(cc.add_agent(make(org, "r1", "Robot")));
+  ASSERT_TRUE(cc.add_agent(make(org, "r2", "Robot")));
+  ASSERT_TRUE(cc.start());
+  GoalId interact = cc.goals().active_leaves().front();
+  ASSERT_TRUE(cc.apply(AppEvent{EventClassId{"monitor"}, {{"zone", std::string{"z"}}}, interact}));
+  ASSERT_TRUE(cc.apply(AgentLost{AgentId{"r2"}}));
+  GoalId divide{};
+  for (GoalId id : cc.goals().active_leaves()) {
+    if (cc.goals().find(id)->cls.value() == "Divide") divide = id;
+  }
+  for (int i = 0; i < 2; ++i) {
+    ASSERT_TRUE(cc.apply(AppEvent{EventClassId{"patrol"}, {{"area_id", std::to_string(i)}}, divide}));
+  }
+  EXPECT_EQ(loads(cc)["r1"], 2);
+  auto r = cc.apply(AgentJoined{make(org, "r2", "Robot")});
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->rebalanced, 0);
+  EXPECT_EQ(loads(cc)["r1"], 2);
 }
 
 TEST_F(Control, RejectedInputChangesNothing) {

@@ -788,5 +788,94 @@ TEST(CheckPolicies, ReportsEveryBrokenPolicy) {
   EXPECT_GE(v.size(), 5U);
 }
 
+// ReorgProblem::rebalance (issue 13): a recovered agent takes work back from the one that
+// took its goals over, at no loss of oaf, within every assignment policy.
+ReorgProblem held_by_a(const Organization& org, std::vector<Agent> agents, int goals, ReorgMode mode) {
+  std::vector<GoalToAssign> gs;
+  std::vector<Assignment> current;
+  for (int i = 1; i <= goals; ++i) {
+    gs.push_back(make_goal(static_cast<std::uint64_t>(i), kPatrol, {{"zone", Value{std::int64_t{i}}}}));
+    current.push_back(make_assignment("a", kPatroller, static_cast<std::uint64_t>(i)));
+  }
+  ReorgProblem p = make_problem(org, std::move(agents), std::move(gs), std::move(current), mode);
+  p.rebalance = true;
+  return p;
+}
+
+std::map<std::string, int> load_of(const ReorgResult& r) {
+  std::map<std::string, int> out;
+  for (const auto& a : r.assignments) ++out[a.agent.value()];
+  return out;
+}
+
+TEST(ReorganizerRebalance, StabilityAloneKeepsEverythingWithTheHolder) {
+  const Organization org = patrol_org();
+  ReorgProblem p = held_by_a(org, {make_agent("a", {{"move", 1.0}}), make_agent("b", {{"move", 1.0}})}, 3,
+                             ReorgMode::kFull);
+  p.rebalance = false;
+  EXPECT_EQ(load_of(solve(p)), (std::map<std::string, int>{{"a", 3}}));
+}
+
+TEST(ReorganizerRebalance, MovesTheFewestGoalsToBalanceEqualAgents) {
+  const Organization org = patrol_org();
+  const ReorgProblem p = held_by_a(
+      org, {make_agent("a", {{"move", 1.0}}), make_agent("b", {{"move", 1.0}}), make_agent("c", {{"move", 1.0}})}, 7,
+      ReorgMode::kFull);
+  const ReorgResult r = solve(p);
+  EXPECT_EQ(load_of(r), (std::map<std::string, int>{{"a", 3}, {"b", 2}, {"c", 2}}));
+  EXPECT_EQ(r.rebalanced, 4);
+  EXPECT_EQ(r.moved, 4);
+  EXPECT_EQ(r.oaf, 7 * kScoreOne);
+  EXPECT_EQ(r.workload, 9 + 4 + 4);
+  // The holder keeps its lowest-id goals.
+  for (const auto& as : r.assignments) {
+    if (as.goal.value <= 3) {
+      EXPECT_EQ(as.agent.value(), "a") << "goal " << as.goal.value;
+    }
+  }
+}
+
+TEST(ReorganizerRebalance, NeverLowersTheOafAndIgnoresPartial) {
+  const Organization org = patrol_org();
+  const ReorgResult weaker =
+      solve(held_by_a(org, {make_agent("a", {{"move", 1.0}}), make_agent("b", {{"move", 0.5}})}, 4, ReorgMode::kFull));
+  EXPECT_EQ(load_of(weaker), (std::map<std::string, int>{{"a", 4}}));
+  EXPECT_EQ(weaker.rebalanced, 0);
+  const ReorgResult partial =
+      solve(held_by_a(org, {make_agent("a", {{"move", 1.0}}), make_agent("b", {{"move", 1.0}})}, 4, ReorgMode::kPartial));
+  EXPECT_EQ(load_of(partial), (std::map<std::string, int>{{"a", 4}}));
+}
+
+TEST(ReorganizerRebalance, KeepsPinsCapacityAndOneRole) {
+  Organization org = patrol_org();
+  org.policies.assignment.pins = {
+      GoalPin{.goal_class = kPatrol, .match = {{"zone", Value{std::int64_t{4}}}}, .agent = AgentId{"a"}, .where = {}}};
+  // Goal 4 is pinned to a: it stays, and of the other three two move (a 2, b 1, c 1).
+  const ReorgResult pinned = solve(held_by_a(
+      org, {make_agent("a", {{"move", 1.0}}), make_agent("b", {{"move", 1.0}}), make_agent("c", {{"move", 1.0}})}, 4,
+      ReorgMode::kFull));
+  EXPECT_EQ(load_of(pinned), (std::map<std::string, int>{{"a", 2}, {"b", 1}, {"c", 1}}));
+  for (const auto& as : pinned.assignments) {
+    if (as.goal.value == 4) {
+      EXPECT_EQ(as.agent.value(), "a");
+    }
+  }
+  org.policies.assignment.pins.clear();
+  org.policies.assignment.max_goals_per_agent = 4;
+  const ReorgResult capped = solve(held_by_a(org, {make_agent("a", {{"move", 1.0}}), make_agent("b", {{"move", 1.0}})},
+                                             4, ReorgMode::kFull));
+  EXPECT_EQ(load_of(capped), (std::map<std::string, int>{{"a", 2}, {"b", 2}}));
+  // One role per agent: b already inspects, so it cannot take a patrol as a Patroller, and as an
+  // Inspector its potential for a patrol (0.5) is below a's.
+  Organization two = two_role_org();
+  two.policies.assignment.one_role_per_agent = true;
+  ReorgProblem p = held_by_a(two, {make_agent("a", {{"move", 1.0}}), make_agent("b", {{"move", 1.0}, {"sense", 1.0}})},
+                             3, ReorgMode::kFull);
+  p.goals.push_back(make_goal(10, kInspect));
+  p.current.push_back(make_assignment("b", kInspector, 10));
+  const ReorgResult one = solve(p);
+  EXPECT_EQ(load_of(one), (std::map<std::string, int>{{"a", 3}, {"b", 1}}));
+}
+
 }  // namespace
 }  // namespace cadre::reorg

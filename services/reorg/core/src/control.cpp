@@ -48,6 +48,9 @@ struct ControlComponent::Plan {
   bool agents_or_policies_changed = false;
   bool potentials_stale = false;  // a possesses change: kept assignments' potentials recomputed
   std::optional<ReorgMode> forced_mode;
+  // An agent recovered or the operator asked for a full reorganization: rebalance the workload
+  // (a full reorganization with ReorgProblem::rebalance) under the policy least_workload.
+  bool rebalance = false;
   std::set<GoalId> orphaned;  // assignments to drop and place again
   std::vector<std::pair<std::string, std::string>> notices;  // (on, text)
 };
@@ -153,6 +156,7 @@ Result<void> ControlComponent::defer(const Input& input) {
   append(into.goals.changed, p->goals.changed);
   into.agents_or_policies_changed = into.agents_or_policies_changed || p->agents_or_policies_changed;
   into.potentials_stale = into.potentials_stale || p->potentials_stale;
+  into.rebalance = into.rebalance || p->rebalance;
   if (p->forced_mode) {
     into.forced_mode = into.forced_mode == ReorgMode::kFull ? ReorgMode::kFull : *p->forced_mode;
   }
@@ -206,6 +210,7 @@ Result<ControlComponent::Plan> ControlComponent::plan(const Input& input) {
               it->second.agent.possesses = j.agent.possesses;
             }
             p.agents_or_policies_changed = true;
+            p.rebalance = true;
             return p;
           },
           [&](const AgentLost& l) -> Result<Plan> {
@@ -229,6 +234,7 @@ Result<ControlComponent::Plan> ControlComponent::plan(const Input& input) {
             const double before = (*rec)->agent.possesses[c.capability];
             (*rec)->agent.possesses[c.capability] = c.value;
             p.agents_or_policies_changed = c.value > before;  // an improvement can help unassigned goals
+            p.rebalance = c.value > before;                   // and can take work back from others
             p.potentials_stale = c.value != before;
             // Assignments this agent can no longer pursue well enough are orphaned.
             const double threshold = org_->policies.reorganization.degrade_threshold;
@@ -257,6 +263,7 @@ Result<ControlComponent::Plan> ControlComponent::plan(const Input& input) {
             if (!(*rec)->decommissioned) return fail(ErrorCode::kConflict, "agent '{}' is not decommissioned", r.agent);
             (*rec)->decommissioned = false;
             p.agents_or_policies_changed = true;
+            p.rebalance = true;
             return p;
           },
           [&](const PinGoal& pin) -> Result<Plan> {
@@ -316,10 +323,12 @@ Result<ControlComponent::Plan> ControlComponent::plan(const Input& input) {
             }
             rules.erase(it);
             p.agents_or_policies_changed = true;
+            p.rebalance = true;
             return p;
           },
           [&](const Reorganize& r) -> Result<Plan> {
             p.forced_mode = r.mode;
+            p.rebalance = r.mode == ReorgMode::kFull;
             return p;
           },
       },
@@ -404,7 +413,8 @@ Result<StepReport> ControlComponent::run(Plan plan) {
   // 2. Decide whether and how to reorganize.
   const bool new_goals = !plan.goals.added.empty();
   const bool something_unassigned = assignments_.size() < active_.size();
-  const bool reorganize_now = plan.forced_mode.has_value() || new_goals || lost_some ||
+  const bool rebalance = plan.rebalance && org_->policies.reorganization.least_workload;
+  const bool reorganize_now = rebalance || plan.forced_mode.has_value() || new_goals || lost_some ||
                               plan.agents_or_policies_changed || (something_unassigned && !plan.goals.removed.empty());
   if (reorganize_now) {
     // The goals and the current assignments are lent to the problem, not copied.
@@ -413,7 +423,8 @@ Result<StepReport> ControlComponent::run(Plan plan) {
     problem.agents = available_agents();
     problem.goals = std::move(active_);
     problem.current = std::move(assignments_);
-    problem.mode = plan.forced_mode.value_or(org_->policies.reorganization.on_change);
+    problem.mode = rebalance ? ReorgMode::kFull : plan.forced_mode.value_or(org_->policies.reorganization.on_change);
+    problem.rebalance = rebalance;
     auto result = reorganize(problem);
     active_ = std::move(problem.goals);
     std::vector<Assignment> before = std::move(problem.current);
@@ -425,6 +436,7 @@ Result<StepReport> ControlComponent::run(Plan plan) {
       refresh_potentials(report);
     } else {
       report.gap = result->gap;
+      report.rebalanced = result->rebalanced;
       std::vector<Assignment>& now = result->assignments;
       if (!std::is_sorted(before.begin(), before.end(), by_goal)) std::sort(before.begin(), before.end(), by_goal);
       if (!std::is_sorted(now.begin(), now.end(), by_goal)) std::sort(now.begin(), now.end(), by_goal);
@@ -469,8 +481,12 @@ Result<StepReport> ControlComponent::run(Plan plan) {
   }
   if (report.reorganized && (!report.added.empty() || !report.withdrawn.empty())) {
     notify(report, "reorganized",
-           fmt::format("{} reorganization: {} assigned, {} withdrawn", to_string(report.mode), report.added.size(),
-                       report.withdrawn.size()));
+           report.rebalanced == 0
+               ? fmt::format("{} reorganization: {} assigned, {} withdrawn", to_string(report.mode),
+                             report.added.size(), report.withdrawn.size())
+               : fmt::format("{} reorganization: {} assigned, {} withdrawn ({} moved to balance the workload)",
+                             to_string(report.mode), report.added.size(), report.withdrawn.size(),
+                             report.rebalanced));
   }
   return report;
 }

@@ -256,6 +256,79 @@ ReorgResult Prepared::to_result(const std::vector<Pick>& picks, std::string solv
   return out;
 }
 
+int Prepared::rebalance(std::vector<Pick>& picks) const {
+  constexpr std::int64_t kMaxChecks = 10'000'000;
+  const auto n_agents = static_cast<std::size_t>(agent_count());
+  std::vector<int> load(n_agents, 0);
+  std::vector<int> role_of(n_agents, kNone);  // one_role_per_agent: the role an agent plays
+  std::vector<std::vector<int>> held(n_agents);  // goals per agent, ascending
+  for (int g = 0; g < goal_count(); ++g) {
+    const Pick& pk = picks[static_cast<std::size_t>(g)];
+    if (pk.agent == kNone) continue;
+    const auto a = static_cast<std::size_t>(pk.agent);
+    ++load[a];
+    role_of[a] = pk.role;
+    held[a].push_back(g);
+  }
+  std::int64_t checks = 0;
+  int moves = 0;
+  // The role `b` would take `g` in at a potential >= `floor` (kNone: none).
+  auto role_for = [&](int b, int g, Score floor) {
+    const auto bi = static_cast<std::size_t>(b);
+    int best = kNone;
+    Score best_s = 0;
+    for (const int r : class_roles(goal_class(g))) {
+      if (one_role_ && load[bi] > 0 && role_of[bi] != r) continue;
+      const Score s = potential(b, r, g);
+      if (s < floor || s <= 0) continue;
+      if (best == kNone || s > best_s) {
+        best = r;
+        best_s = s;
+      }
+    }
+    return std::pair{best, best_s};
+  };
+  for (;;) {
+    // Agents by load, most loaded first (then index); candidates by load, least first.
+    std::vector<int> order(n_agents);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int x, int y) {
+      return load[static_cast<std::size_t>(x)] > load[static_cast<std::size_t>(y)];
+    });
+    if (order.empty()) return moves;
+    const int min_load = load[static_cast<std::size_t>(order.back())];
+    bool moved = false;
+    for (const int a : order) {
+      const auto ai = static_cast<std::size_t>(a);
+      if (load[ai] - min_load < 2 || checks > kMaxChecks) break;
+      for (std::size_t k = held[ai].size(); k-- > 0 && !moved;) {
+        const int g = held[ai][k];
+        Pick& pk = picks[static_cast<std::size_t>(g)];
+        for (auto b_it = order.rbegin(); b_it != order.rend(); ++b_it) {
+          const int b = *b_it;
+          const auto bi = static_cast<std::size_t>(b);
+          if (load[bi] > load[ai] - 2) break;
+          if (++checks > kMaxChecks) break;
+          if (load[bi] >= capacity_ || !pin_allows(b, g)) continue;
+          const auto [r, s] = role_for(b, g, pk.potential);
+          if (r == kNone) continue;
+          pk = Pick{.agent = b, .role = r, .potential = s};
+          held[ai].erase(held[ai].begin() + static_cast<std::ptrdiff_t>(k));
+          held[bi].insert(std::lower_bound(held[bi].begin(), held[bi].end(), g), g);
+          --load[ai];
+          ++load[bi];
+          role_of[bi] = r;
+          moved = true;
+          ++moves;
+          break;
+        }
+      }
+      if (moved) break;
+    }
+    if (!moved) return moves;
+  }
+}
+
 }  // namespace detail
 
 Result<ReorgResult> reorganize(const ReorgProblem& problem) {
@@ -267,14 +340,20 @@ Result<ReorgResult> reorganize(const ReorgProblem& problem) {
     auto answer = glpk ? detail::solve_mip(p, problem.work_limit)
                        : detail::solve_bnb(p, problem.work_limit, problem.one_role_dives);
     if (!answer) return std::unexpected(answer.error());
+    const bool balance = problem.rebalance && p.mode() == ReorgMode::kFull;
+    const int rebalanced = balance ? p.rebalance(answer->picks) : 0;
     ReorgResult out = p.to_result(answer->picks, glpk ? "mip" : "bnb");
     out.gap = answer->gap;
     out.work = answer->work;
+    out.rebalanced = rebalanced;
     return out;
   }
   auto picks = detail::solve_flow(p);
   if (!picks) return std::unexpected(picks.error());
-  return p.to_result(*picks, "flow");
+  const int rebalanced = problem.rebalance && p.mode() == ReorgMode::kFull ? p.rebalance(*picks) : 0;
+  ReorgResult out = p.to_result(*picks, "flow");
+  out.rebalanced = rebalanced;
+  return out;
 }
 
 std::vector<std::string> check_policies(const ReorgProblem& problem, const ReorgResult& result) {

@@ -102,6 +102,8 @@ class Prepared {
   [[nodiscard]] ReorgResult to_result(const std::vector<Pick>& picks, std::string solver) const;
   // Picks with every fixed goal placed and all others unassigned.
   [[nodiscard]] std::vector<Pick> fixed_picks() const;
+  // ReorgProblem::rebalance on a complete set of picks (reorganizer.hpp); returns the moves made.
+  int rebalance(std::vector<Pick>& picks) const;
 
  private:
   Prepared() = default;

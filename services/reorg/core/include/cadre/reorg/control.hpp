@@ -21,6 +21,11 @@
 //  - a possesses change: assignments whose potential became 0, or fell below
 //    degrade_threshold x what it was when assigned, are orphaned and placed again; the others
 //    keep their agent and role with their potential recomputed (StepReport::updated);
+//  - an agent recovers (joins or comes back, is readmitted, a role is allowed to it again, a
+//    capability improves) or the operator asks for a full reorganization, under the policy
+//    least_workload: a full reorganization with workload rebalancing (ReorgProblem::rebalance),
+//    so that goals taken over by others while it was away go back to it (at no loss of oaf)
+//    instead of staying with whoever took them (stability alone never moves them);
 //  - a goal that no live agent can pursue is reported (behavioural policy `unassignable`,
 //    e.g. escalate to the operator) and retried at every later reorganization.
 //
@@ -92,6 +97,8 @@ struct StepReport {
   // When the reorganizer ran and stopped at its work limit (one role per agent): how much more
   // oaf an optimal assignment set could have at most (ReorgResult::gap); 0 when proven optimal.
   Score gap = 0;
+  // Goals the rebalancing moved from an agent carrying two or more goals more (counted in added).
+  int rebalanced = 0;
   // True when the published assignment set differs from the previous one in any way.
   [[nodiscard]] bool assignments_changed() const {
     return !added.empty() || !withdrawn.empty() || !updated.empty();

@@ -127,6 +127,19 @@ struct ReorgProblem {
   // kBranchAndBound: false leaves out the dives that give the first incumbent, so the search
   // alone must find the answer (tests check its branching and symmetry rules this way).
   bool one_role_dives = true;
+  // Workload rebalancing (kFull only; ignored in kPartial): after the optimum above, goals move
+  // one at a time from the most loaded agent to an agent carrying at least two fewer that every
+  // assignment policy lets take the goal at a potential no lower than its holder's (so oaf never
+  // falls; each move lowers sum(load^2) by at least 2), until no such move is left. The moved
+  // goal is the holder's highest-id movable one, its new agent the least loaded able one (then
+  // the smallest id), in the agent's current role if one_role_per_agent, else its best role.
+  // It trades stability (criterion 2) for workload balance: the Control Component sets it when
+  // an agent recovered (returned, readmitted, a capability improved) and on an operator's full
+  // reorganization, so that a recovered agent gets work back from one that took over its goals.
+  // A local search, not the lexicographic (oaf, workload, moved) optimum across goal classes;
+  // it stops after 1e7 candidate checks (counted, never timed: every replica stops at the same
+  // point). Recorded in ReorgResult::rebalanced.
+  bool rebalance = false;
 };
 
 struct ReorgResult {
@@ -140,6 +153,7 @@ struct ReorgResult {
   // and the work done (flow solves for "bnb", GLPK nodes for "mip").
   Score gap = 0;
   std::int64_t work = 0;
+  int rebalanced = 0;                     // goals ReorgProblem::rebalance moved (counted in moved)
 };
 
 [[nodiscard]] Result<ReorgResult> reorganize(const ReorgProblem& problem);
