@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cadre/reorg/codec.hpp"
+#include "cadre/reorg/command_codec.hpp"
 #include "cadre/reorg/config/loader.hpp"
 #include "cadre/testing/models.hpp"
 
@@ -152,8 +153,9 @@ TEST(ReplicatedIntake, ANoteAdvancesTheWatermarkAndChangesNothingElse) {
   Applied again = step(s, 1, 1001, {added});
   EXPECT_EQ(again.acks[0].watermark, 2u);
   EXPECT_FALSE(logged(again, "add done"));
-  // note_rejects without a note is refused by the codec (and so is a note that is not a string).
-  nlohmann::json j = nlohmann::json::parse(encode_command(Command{1, 1, {from("console/op", 3, 3, Reorganize{})}}));
+  // note_rejects without a note is refused by the codec (and so is a note that is not a string);
+  // in the JSON format of old journals here, in the binary one in command_codec_test.
+  nlohmann::json j = nlohmann::json::parse(encode_command_json(Command{1, 1, {from("console/op", 3, 3, Reorganize{})}}));
   ASSERT_TRUE(decode_command(j.dump()));
   j["inputs"][0]["note_rejects"] = true;
   auto bad = decode_command(j.dump());

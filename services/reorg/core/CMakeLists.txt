@@ -9,6 +9,7 @@ cadre_add_library(NAME reorg_core
     src/control.cpp
     src/codec.cpp
     src/replicated.cpp
+    src/command_codec.cpp
     src/objects.cpp
     src/intake.cpp
     src/reorganizer.cpp

@@ -14,20 +14,13 @@
 #include <nlohmann/json.hpp>
 
 #include "cadre/reorg/codec.hpp"
+#include "cadre/reorg/command_codec.hpp"
 
 namespace cadre::reorg {
 
 using nlohmann::json;
 
-bool is_leader_source(std::string_view source) { return source.starts_with(kLeaderSourcePrefix); }
-
-bool is_valid_source(std::string_view source) {
-  if (source.empty() || source.size() > kMaxSourceLength) return false;
-  return std::none_of(source.begin(), source.end(), [](char ch) {
-    const auto b = static_cast<unsigned char>(ch);
-    return b < 0x20 || b == 0x7f;
-  });
-}
+// is_leader_source and is_valid_source: command_codec.cpp (both command formats use them).
 
 namespace {
 
@@ -198,7 +191,22 @@ class Fnv1a {  // as digest.cpp's, for ReplicaDigests
 
 // --- commands ---------------------------------------------------------------------------------
 
-std::string encode_command(const Command& c) {
+std::string encode_command(const Command& c) { return encode_command_binary(c); }
+
+Result<Command> decode_command(std::string_view bytes) {
+  if (!bytes.empty()) {
+    const auto first = static_cast<unsigned char>(bytes.front());
+    if (first == kCommandBinaryV1) return decode_command_binary(bytes);
+    if (first >= 0xB0 && first <= 0xBF) {
+      return fail(ErrorCode::kInvalidInput, "command: format byte {:#04x} is a binary version this replica does not know",
+                  first);
+    }
+  }
+  return decode_command_json(bytes);
+}
+
+// The JSON format: what encode_command wrote before the binary format; journals keep it.
+std::string encode_command_json(const Command& c) {
   json inputs = json::array();
   for (const Envelope& e : c.inputs) {
     json one{{"source", e.source}, {"incarnation", e.incarnation}, {"seq", e.seq}, {"input", encode(e.input)}};
@@ -209,7 +217,7 @@ std::string encode_command(const Command& c) {
   return dump({{"term", c.term}, {"time_ms", c.time_ms}, {"inputs", std::move(inputs)}});
 }
 
-Result<Command> decode_command(std::string_view bytes) {
+Result<Command> decode_command_json(std::string_view bytes) {
   if (bytes.size() > kMaxCommandBytes) {
     return fail(ErrorCode::kTooLarge, "command: {} bytes, more than {}", bytes.size(), kMaxCommandBytes);
   }
@@ -247,8 +255,8 @@ Result<Command> decode_command(std::string_view bytes) {
     std::string note;
     if (e.contains("note")) {
       const json& n = e.at("note");
-      if (!n.is_string() || n.get_ref<const std::string&>().empty() || n.get_ref<const std::string&>().size() > 1024) {
-        return fail(ErrorCode::kInvalidInput, "{}: 'note' must be a string of 1 to 1024 bytes", where);
+      if (!n.is_string() || n.get_ref<const std::string&>().empty() || !is_valid_note(n.get_ref<const std::string&>())) {
+        return fail(ErrorCode::kInvalidInput, "{}: 'note' must be a string of 1 to {} bytes", where, kMaxNoteBytes);
       }
       note = n.get<std::string>();
     }

@@ -73,16 +73,18 @@ struct Command {                 // one Raft log entry: the inputs of one leader
   std::int64_t time_ms = 0;      // the leader's UTC clock when it proposed it
   std::vector<Envelope> inputs;
 };
-// JSON: {"term": 3, "time_ms": 1734400000000, "inputs": [{"source": "bridge/p1",
-// "incarnation": 1734400000000, "seq": 7, "input": <codec.hpp encode(Input)>}, ...]}. Strings
-// that are not UTF-8 are written with U+FFFD in their place (the leader applies what it wrote).
-// An input that does not survive encoding (a NaN) makes the whole command undecodable: the
-// leader checks its inputs (decode_input(encode(in))) before it proposes them.
+// The Raft log's encoding of a command: command_codec.hpp's binary format (first byte 0xB1).
+// Before it, JSON: {"term": 3, "time_ms": 1734400000000, "inputs": [{"source": "bridge/p1",
+// "incarnation": 1734400000000, "seq": 7, "input": <codec.hpp encode(Input)>}, ...]}, which
+// decode_command still reads (old journals). In both, strings that are not UTF-8 are written
+// with U+FFFD in their place (the leader applies what it wrote), and an input that does not
+// survive encoding (a NaN) makes the whole command undecodable: the leader checks its inputs
+// (decode_input(encode(in))) before it proposes them.
 [[nodiscard]] std::string encode_command(const Command& c);
-// Validated and bounded (kMaxCommandBytes, kMaxInputsPerCommand, nesting kMaxCommandDepth,
-// sender ids as is_valid_source, seq >= 1, no unknown keys, each input as decode_input). Never
-// throws: every problem is an Error (kTooLarge beyond the limits, else kInvalidInput) naming
-// where it is ("inputs[3].input: ...").
+// Either format, by the first byte. Validated and bounded (kMaxCommandBytes,
+// kMaxInputsPerCommand, JSON nesting kMaxCommandDepth, sender ids as is_valid_source, seq >= 1,
+// no unknown keys or flags, each input as decode_input). Never throws: every problem is an Error
+// (kTooLarge beyond the limits, else kInvalidInput) naming where it is ("inputs[3].input: ...").
 [[nodiscard]] Result<Command> decode_command(std::string_view bytes);
 inline constexpr std::size_t kMaxCommandBytes = 64u << 20;
 inline constexpr std::size_t kMaxInputsPerCommand = 65536;
