@@ -66,7 +66,18 @@ int main(int argc, char** argv) {
                "monitor and identify are unavailable (they say so) and 'status' lists what is missing.\n\n"
                "Exit codes: 0 every command done; 1 a command was rejected by the service (reason printed);\n"
                "2 bad flags or a bad command (syntax, unknown object/agent/goal, no pending request): nothing\n"
-               "sent; 3 no primary reachable, or no ack / wait condition within --wait-ms; 4 DDS failure."};
+               "sent; 3 no primary reachable, or no ack / wait condition within --wait-ms; 4 DDS failure.\n\n"
+               "Script commands (--exec/--script only; a bad line is reported as FILE:LINE and nothing is sent):\n"
+               "  wait CLASS [COUNT]           until COUNT (1) goals of CLASS are Active\n"
+               "  wait achieved CLASS [COUNT]  until COUNT goals of CLASS are achieved\n"
+               "  wait request [OBJECT]        until an identification request (for OBJECT) is pending\n"
+               "  wait objects COUNT           until COUNT objects are known\n"
+               "  wait event TEXT...           until an event containing TEXT happens (see 'events')\n"
+               "      each wait (and answer) may end in 'within MS'; else --wait-ms bounds it (exit 3)\n"
+               "  answer OBJECT|next ied|inert [within MS]  wait for that request (next: any), then answer it\n"
+               "  autoanswer ied|inert [near X,Y [RADIUS]]  answer requests as they come (near: objects within\n"
+               "      RADIUS m, default 1, of X,Y; rules in order, the first match answers); autoanswer off\n"
+               "  sleep MS                     follow the team for MS"};
   app.add_option("--org", org_path, "the organization file (YAML, config/README.md), the service's")
       ->capture_default_str()->check(CLI::ExistingFile);
   app.add_option("--id", id, "the console's agent id")->capture_default_str();
@@ -156,5 +167,5 @@ int main(int argc, char** argv) {
     std::string l;
     while (std::getline(f, l)) lines.push_back(l);
   }
-  return run_batch(o, lines);
+  return run_batch(o, lines, script);
 }

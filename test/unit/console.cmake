@@ -5,6 +5,7 @@
 cadre_add_test(NAME console_core_test
   SRCS ${CMAKE_CURRENT_LIST_DIR}/console_parser_test.cpp ${CMAKE_CURRENT_LIST_DIR}/console_views_test.cpp
        ${CMAKE_CURRENT_LIST_DIR}/console_identity_test.cpp ${CMAKE_CURRENT_LIST_DIR}/console_vocabulary_test.cpp
+       ${CMAKE_CURRENT_LIST_DIR}/console_script_test.cpp
   DEPS cadre::console_core cadre::testing
   LABELS unit)
 cadre_add_test(NAME console_section_test

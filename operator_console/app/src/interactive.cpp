@@ -192,8 +192,14 @@ class Interactive {
       say(render_text(s->view, model_, view_options()));
       return;
     }
-    if (std::holds_alternative<WaitCmd>(c) || std::holds_alternative<SleepCmd>(c)) {
-      say("error: wait and sleep are for --exec and --script; here the live view follows the team");
+    if (std::holds_alternative<WaitCmd>(c) || std::holds_alternative<SleepCmd>(c) ||
+        std::holds_alternative<AutoAnswerCmd>(c)) {
+      say("error: wait, sleep and autoanswer are for --exec and --script; here the live view follows the team");
+      return;
+    }
+    if (const auto* a = std::get_if<AnswerCmd>(&c)) {
+      say(fmt::format("error: answer is for --exec and --script; here: identify {} {}", a->object,
+                      a->ied ? "ied" : "inert"));
       return;
     }
     if (!model_.primary()) {

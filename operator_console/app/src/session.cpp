@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cadre/console/command.hpp"
+#include "cadre/console/script.hpp"
 #include "cadre/console/views.hpp"
 
 namespace cadre::console::app {
@@ -33,6 +34,7 @@ class Batch {
         dds_error_ = ok.error().message;
         return false;
       }
+      auto_answer();
       if (done()) return true;
       if (now_ms() >= deadline) return false;
       std::this_thread::sleep_for(std::chrono::milliseconds{20});
@@ -63,12 +65,52 @@ class Batch {
   void out_json(const json& j) { out_text(j.dump()); }
 
   int error(int code, const std::string& line, const std::string& message) {
+    const std::string text = where_.empty() ? message : fmt::format("{}: {}", where_, message);
     if (options_.json) {
-      out_json({{"command", line}, {"error", message}, {"exit", code}});
+      json j{{"command", line}, {"error", message}, {"exit", code}};
+      if (!where_.empty()) j["where"] = where_;
+      out_json(j);
     } else {
-      std::fprintf(stderr, "cadre-console: %s\n", message.c_str());
+      std::fprintf(stderr, "cadre-console: %s\n", text.c_str());
     }
     return code;
+  }
+
+  // Where the running command is ("FILE:LINE", "--exec command N"): its errors say so.
+  void at(std::string where) { where_ = std::move(where); }
+
+  // The autoanswer rules: every pending request a rule covers is answered once, without
+  // blocking (the node sends commands one at a time, in order); outcomes are printed as they come.
+  void auto_answer() {
+    if (in_auto_answer_) return;
+    in_auto_answer_ = true;
+    for (auto& [request, ied] : auto_.due(model_)) {
+      const std::string line = fmt::format("identify {} {}", request.object, ied ? "ied" : "inert");
+      auto out = plan(model_, Command{IdentifyCmd{request.object, ied}}, "autoanswer: " + line);
+      if (!out) {
+        report_auto(line, 0, "not sent: " + out.error().message);
+        continue;
+      }
+      const std::uint64_t seq = node_.submit(std::move(*out));
+      auto_pending_.emplace_back(seq, line);
+      report_auto(line, seq, "sent");
+    }
+    std::erase_if(auto_pending_, [&](const auto& p) {
+      auto o = node_.outcome(p.first);
+      if (!o) return false;
+      report_auto(p.second, p.first, o->rejected ? "rejected: " + o->reason : "applied");
+      return true;
+    });
+    in_auto_answer_ = false;
+  }
+
+  void report_auto(const std::string& line, std::uint64_t seq, const std::string& what) {
+    if (options_.json) {
+      out_json({{"autoanswer", line}, {"seq", seq}, {"result", what}});
+    } else {
+      out_text(seq == 0 ? fmt::format("autoanswer '{}': {}", line, what)
+                        : fmt::format("autoanswer #{} '{}': {}", seq, line, what));
+    }
   }
 
   ViewOptions view_options() const {
@@ -114,22 +156,50 @@ class Batch {
       return dds_error_.empty() ? kExitOk : error(kExitDds, line, dds_error_);
     }
     if (const auto* w = std::get_if<WaitCmd>(&c)) {
-      const bool ok = follow_until(now_ms() + options_.wait_ms,
-                                   [&] { return model_.active_of(w->goal_class).size() >= w->count; });
+      const std::int64_t bound = w->within_ms.value_or(options_.wait_ms);
+      const WaitProgress progress = WaitProgress::start(model_, *w);
+      const bool ok = follow_until(now_ms() + bound, [&] { return progress.met(model_); });
       if (!dds_error_.empty()) return error(kExitDds, line, dds_error_);
-      if (!ok) {
-        return error(kExitNoPrimary, line,
-                     fmt::format("wait: {} Active {} goal(s) within {} ms (there are {})", w->count, w->goal_class,
-                                 options_.wait_ms, model_.active_of(w->goal_class).size()));
-      }
+      if (!ok) return error(kExitNoPrimary, line, fmt::format("wait: not within {} ms: {}", bound, progress.describe(model_)));
       if (options_.json) {
         out_json({{"command", line}, {"result", "ok"}});
       } else {
-        out_text(fmt::format("{} Active {} goal(s)", model_.active_of(w->goal_class).size(), w->goal_class));
+        out_text(fmt::format("wait: {}", progress.describe(model_)));
       }
       return kExitOk;
     }
-    // A command for the service.
+    if (const auto* a = std::get_if<AutoAnswerCmd>(&c)) {
+      auto_.add(*a);
+      auto_answer();
+      if (options_.json) {
+        out_json({{"command", line}, {"result", "ok"}});
+      } else {
+        out_text(a->off ? std::string{"autoanswer: off"} : fmt::format("autoanswer: '{}' added", line));
+      }
+      return kExitOk;
+    }
+    if (const auto* a = std::get_if<AnswerCmd>(&c)) {
+      const std::int64_t bound = a->within_ms.value_or(options_.wait_ms);
+      std::optional<IdentificationRequest> request;
+      const bool found = follow_until(now_ms() + bound, [&] {
+        request = pending_request(model_, a->object, auto_.answered());
+        return request.has_value();
+      });
+      if (!dds_error_.empty()) return error(kExitDds, line, dds_error_);
+      if (!found) {
+        return error(kExitNoPrimary, line,
+                     fmt::format("answer: no identification request for {} within {} ms ({} pending)",
+                                 a->object == "next" ? std::string{"any object"} : a->object, bound,
+                                 model_.requests().size()));
+      }
+      auto_.answered(request->goal);
+      return send(Command{IdentifyCmd{request->object, a->ied}}, line);
+    }
+    return send(c, line);
+  }
+
+  // A command for the service: sent, and its ack awaited (bounded by --wait-ms).
+  int send(const Command& c, const std::string& line) {
     if (!model_.primary()) {
       return error(kExitNoPrimary, line, fmt::format("no primary reachable: '{}' not sent", line));
     }
@@ -170,18 +240,26 @@ class Batch {
   dds::ConsoleNode& node_;
   std::string dds_error_;
   bool quit_ = false;
+  std::string where_;
+  AutoAnswers auto_;
+  std::vector<std::pair<std::uint64_t, std::string>> auto_pending_;  // sent autoanswers awaiting an ack
+  bool in_auto_answer_ = false;
 };
 
 }  // namespace
 
-int run_batch(const Options& options, const std::vector<std::string>& lines) {
-  // Syntax first: a bad line anywhere sends nothing at all.
-  for (const auto& l : lines) {
+int run_batch(const Options& options, const std::vector<std::string>& lines, const std::string& script) {
+  // Syntax first: a bad line anywhere sends nothing at all. Errors say where the line is.
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const auto& l = lines[i];
     if (auto c = parse_command(l); !c) {
+      const std::string where = script_location(script, i + 1);
       if (options.json) {
-        std::puts(json{{"command", l}, {"error", c.error().message}, {"exit", kExitBadInput}}.dump().c_str());
+        std::puts(json{{"command", l}, {"where", where}, {"error", c.error().message}, {"exit", kExitBadInput}}
+                      .dump()
+                      .c_str());
       } else {
-        std::fprintf(stderr, "cadre-console: %s\n", c.error().message.c_str());
+        std::fprintf(stderr, "cadre-console: %s: %s\n", where.c_str(), c.error().message.c_str());
       }
       return kExitBadInput;
     }
@@ -197,7 +275,9 @@ int run_batch(const Options& options, const std::vector<std::string>& lines) {
     if (!batch.dds_error().empty()) return batch.error(kExitDds, "", batch.dds_error());
     return batch.error(kExitNoPrimary, "", fmt::format("no primary reachable within {} ms", options.wait_ms));
   }
-  for (const auto& l : lines) {
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const auto& l = lines[i];
+    batch.at(script_location(script, i + 1));
     const int rc = batch.run(l);
     if (rc != kExitOk) return rc;
     if (batch.quit()) break;

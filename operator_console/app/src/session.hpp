@@ -31,7 +31,9 @@ struct Options {
 };
 
 [[nodiscard]] std::int64_t now_ms();
-[[nodiscard]] int run_batch(const Options& options, const std::vector<std::string>& lines);
+// `script`: the --script file the lines come from (1-based line numbers in errors), or "" for --exec.
+[[nodiscard]] int run_batch(const Options& options, const std::vector<std::string>& lines,
+                            const std::string& script = {});
 [[nodiscard]] int run_interactive(const Options& options);
 
 }  // namespace cadre::console::app

@@ -42,7 +42,12 @@ constexpr Usage kUsages[] = {
     {"reorganize", "reorganize [full|partial]", "reorganize now (default full)"},
     {"replica", "replica add|promote|remove NAME",
      "change the service's Raft cluster: add a replica started with --join (as a spare), promote it to voter, or remove one"},
-    {"wait", "wait CLASS [COUNT]", "wait until COUNT (default 1) goals of CLASS are active (bounded by --wait-ms)"},
+    {"wait", "wait CLASS [COUNT] | wait achieved CLASS [COUNT] | wait request [OBJECT] | wait objects COUNT | wait event TEXT... [within MS]",
+     "scripts: wait until COUNT (default 1) goals of CLASS are active / achieved, a request for OBJECT (any) is pending, COUNT objects are known, or an event containing TEXT happens (within MS, else --wait-ms)"},
+    {"answer", "answer OBJECT|next ied|inert [within MS]",
+     "scripts: wait for OBJECT's identification request (next: any), then answer it like identify"},
+    {"autoanswer", "autoanswer ied|inert [near X,Y [RADIUS]] | autoanswer off",
+     "scripts: answer every request (near: for objects within RADIUS m, default 1, of X,Y) as it comes; rules in order, the first match answers; off drops them"},
     {"sleep", "sleep MS", "pause, following the team (at most 600000 ms)"},
     {"live", "live on|off", "redraw the live view on every change, or not"},
     {"help", "help [COMMAND]", "this list, or one command"},
@@ -285,17 +290,103 @@ Result<Command> parse_command(std::string_view line) {
     r.replica = std::move(*name);
     return r;
   }
-  if (verb == "wait") {
-    if (args < 1 || args > 2) return bad(verb, args < 1 ? "too few arguments" : "too many arguments");
-    auto cls = id_arg(verb, "goal class", w[1]);
-    if (!cls) return std::unexpected(cls.error());
-    std::size_t count = 1;
-    if (args == 2) {
-      auto n = to_u64(w[2]);
-      if (!n || *n == 0 || *n > 100000) return bad(verb, "count '" + shown(w[2]) + "' is not a number in [1, 100000]");
-      count = static_cast<std::size_t>(*n);
+  // `... within MS` at the end of wait and answer: the bound (MS in [1, 3600000]).
+  std::vector<std::string_view> rest(w.begin() + 1, w.end());
+  std::optional<std::int64_t> within;
+  auto take_within = [&]() -> Result<void> {
+    if (rest.size() >= 2 && rest[rest.size() - 2] == "within") {
+      auto n = to_u64(rest.back());
+      if (!n || *n == 0 || *n > 3600000) {
+        return bad(verb, "'within " + shown(rest.back()) + "' is not a number of milliseconds in [1, 3600000]");
+      }
+      within = static_cast<std::int64_t>(*n);
+      rest.resize(rest.size() - 2);
+    } else if (!rest.empty() && rest.back() == "within") {
+      return bad(verb, "'within' needs a number of milliseconds");
     }
-    return WaitCmd{std::move(*cls), count};
+    return {};
+  };
+  auto count_arg = [&](std::string_view word) -> Result<std::size_t> {
+    auto n = to_u64(word);
+    if (!n || *n == 0 || *n > 100000) return bad(verb, "count '" + shown(word) + "' is not a number in [1, 100000]");
+    return static_cast<std::size_t>(*n);
+  };
+  if (verb == "wait") {
+    if (auto ok = take_within(); !ok) return std::unexpected(ok.error());
+    if (rest.empty()) return bad(verb, "too few arguments");
+    WaitCmd c;
+    c.within_ms = within;
+    const std::string_view kind = rest[0];
+    if (kind == "event") {
+      if (rest.size() < 2) return bad(verb, "'wait event' needs the text to look for");
+      std::string text;
+      for (std::size_t i = 1; i < rest.size(); ++i) text += (i > 1 ? " " : "") + std::string{rest[i]};
+      c.what = WaitCmd::What::kEvent;
+      c.text = std::move(text);
+      return c;
+    }
+    if (kind == "request") {
+      if (rest.size() > 2) return bad(verb, "too many arguments");
+      c.what = WaitCmd::What::kRequest;
+      if (rest.size() == 2) {
+        auto obj = id_arg(verb, "object", rest[1]);
+        if (!obj) return std::unexpected(obj.error());
+        c.text = std::move(*obj);
+      }
+      return c;
+    }
+    if (kind == "objects") {
+      if (rest.size() != 2) return bad(verb, rest.size() < 2 ? "'wait objects' needs a count" : "too many arguments");
+      auto n = count_arg(rest[1]);
+      if (!n) return std::unexpected(n.error());
+      c.what = WaitCmd::What::kObjects;
+      c.count = *n;
+      return c;
+    }
+    std::size_t first = 0;
+    if (kind == "achieved") {
+      c.what = WaitCmd::What::kAchieved;
+      first = 1;
+      if (rest.size() < 2) return bad(verb, "'wait achieved' needs a goal class");
+    }
+    if (rest.size() > first + 2) return bad(verb, "too many arguments");
+    auto cls = id_arg(verb, "goal class", rest[first]);
+    if (!cls) return std::unexpected(cls.error());
+    c.goal_class = std::move(*cls);
+    if (rest.size() == first + 2) {
+      auto n = count_arg(rest[first + 1]);
+      if (!n) return std::unexpected(n.error());
+      c.count = *n;
+    }
+    return c;
+  }
+  if (verb == "answer") {
+    if (auto ok = take_within(); !ok) return std::unexpected(ok.error());
+    if (rest.size() != 2) return bad(verb, rest.size() < 2 ? "too few arguments" : "too many arguments");
+    auto obj = id_arg(verb, "object", rest[0]);
+    if (!obj) return std::unexpected(obj.error());
+    if (rest[1] != "ied" && rest[1] != "inert") return bad(verb, "answer '" + shown(rest[1]) + "' is neither ied nor inert");
+    return AnswerCmd{std::move(*obj), rest[1] == "ied", within};
+  }
+  if (verb == "autoanswer") {
+    if (args == 1 && w[1] == "off") return AutoAnswerCmd{.off = true, .ied = false, .near = std::nullopt, .radius_m = 1.0};
+    if (args != 1 && args != 3 && args != 4) return bad(verb, args == 0 ? "too few arguments" : "wrong number of arguments");
+    if (w[1] != "ied" && w[1] != "inert") return bad(verb, "answer '" + shown(w[1]) + "' is neither ied nor inert");
+    AutoAnswerCmd c{.off = false, .ied = w[1] == "ied", .near = std::nullopt, .radius_m = 1.0};
+    if (args >= 3) {
+      if (w[2] != "near") return bad(verb, "'" + shown(w[2]) + "' is not 'near'");
+      const auto comma = w[3].find(',');
+      auto x = comma == std::string_view::npos ? std::nullopt : to_double(w[3].substr(0, comma));
+      auto y = comma == std::string_view::npos ? std::nullopt : to_double(w[3].substr(comma + 1));
+      if (!x || !y) return bad(verb, "point '" + shown(w[3]) + "' is not x,y");
+      c.near = reorg::Point{*x, *y};
+      if (args == 4) {
+        auto r = to_double(w[4]);
+        if (!r || *r <= 0.0 || *r > 1e6) return bad(verb, "radius '" + shown(w[4]) + "' is not a distance in (0, 1e6] m");
+        c.radius_m = *r;
+      }
+    }
+    return c;
   }
   if (verb == "sleep") {
     if (auto ok = arity(1); !ok) return std::unexpected(ok.error());

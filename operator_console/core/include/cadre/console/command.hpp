@@ -12,7 +12,11 @@
 //   decommission AGENT | readmit AGENT
 //   pin GOAL AGENT | unpin GOAL | forbid ROLE AGENT | allow ROLE AGENT
 //   achieved GOAL | failed GOAL | reorganize [full|partial]
-//   wait CLASS [COUNT]   (until COUNT goals of CLASS are active; scripts)   | sleep MS
+//   wait CLASS [COUNT] | wait achieved CLASS [COUNT] | wait request [OBJECT] | wait objects COUNT
+//   | wait event TEXT...   (scripts; each may end in `within MS`, else --wait-ms bounds it)
+//   answer OBJECT|next ied|inert [within MS]   (scripts: wait for that request, then identify)
+//   autoanswer ied|inert [near X,Y [RADIUS]] | autoanswer off   (scripts: answer requests as they come)
+//   sleep MS
 //   live on|off | help [COMMAND] | quit
 // The parser checks syntax only; whether an object, agent or request exists is the model's
 // (console.hpp `plan`). Errors are one line, kInvalidInput, and say what was expected.
@@ -20,6 +24,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -51,7 +56,37 @@ struct ReplicaCmd {
   enum class What { kAdd, kPromote, kRemove } what = What::kAdd;
   std::string replica;
 };
-struct WaitCmd { std::string goal_class; std::size_t count = 1; };
+// A script's wait (batch only): until the condition holds, at most within_ms (else --wait-ms).
+struct WaitCmd {
+  enum class What {
+    kActive,    // COUNT goals of goal_class are Active
+    kAchieved,  // COUNT goals of goal_class are Achieved
+    kRequest,   // an identification request is pending for `text` (an object; "" any)
+    kObjects,   // COUNT objects are known
+    kEvent      // an event whose text contains `text` happens after the wait starts
+  };
+  std::string goal_class;
+  std::size_t count = 1;
+  What what = What::kActive;
+  std::string text;
+  std::optional<std::int64_t> within_ms;
+};
+// A script's answer to an identification request (batch only): waits for the request of
+// `object` ("next": the first pending one) like `wait request`, then sends `identify`.
+struct AnswerCmd {
+  std::string object;  // "next": any
+  bool ied = false;
+  std::optional<std::int64_t> within_ms;
+};
+// A standing rule (batch only): while the script runs (waits, sleeps, acks), every pending
+// request the first matching rule covers is answered with `ied` (`near`: objects within
+// radius_m of the point; no point: every object). `off` drops every rule.
+struct AutoAnswerCmd {
+  bool off = false;
+  bool ied = false;
+  std::optional<reorg::Point> near;
+  double radius_m = 1.0;
+};
 struct SleepCmd { std::int64_t ms = 0; };
 struct LiveCmd { bool on = true; };
 struct HelpCmd { std::string topic; };
@@ -60,7 +95,7 @@ struct EmptyCmd {};  // a blank line or a comment (# ...)
 
 using Command = std::variant<EmptyCmd, MonitorCmd, IdentifyCmd, ShowCmd, PossessesCmd, DecommissionCmd, ReadmitCmd,
                              PinCmd, UnpinCmd, ForbidCmd, AllowCmd, AchievedCmd, FailedCmd, ReorganizeCmd, ReplicaCmd, WaitCmd,
-                             SleepCmd, LiveCmd, HelpCmd, QuitCmd>;
+                             SleepCmd, LiveCmd, HelpCmd, QuitCmd, AnswerCmd, AutoAnswerCmd>;
 
 [[nodiscard]] Result<Command> parse_command(std::string_view line);
 
