@@ -4,7 +4,8 @@
 // each: both refuse, or both give the same command); truncated, extended and garbage bytes are
 // Errors, never a crash; the encoding is canonical; and a JSON command written by the previous
 // encoder (test/unit/golden/command_json_v0.json) still decodes, and replays to the same state
-// as its binary encoding.
+// as its binary encoding; the binary bytes of that command are fixed (command_binary_v1.bin).
+// CADRE_WRITE_FIXTURE=1 writes the fixtures again (only for a deliberate new format version).
 #include "cadre/reorg/command_codec.hpp"
 
 #include <bit>
@@ -513,6 +514,25 @@ TEST(CommandCodec, AJsonCommandOfAnOldJournalStillDecodes) {
   auto binary = decode_command(encode_command(*back));
   ASSERT_TRUE(binary) << binary.error().message;
   EXPECT_TRUE(same_command(*binary, want));
+}
+
+// The binary format of the journals written from now on does not change by accident: the same
+// command's bytes are those of test/unit/golden/command_binary_v1.bin (also the fuzz target's
+// seed, test/fuzz/corpus/command/every-kind.bin).
+TEST(CommandCodec, TheBinaryFormatIsFixed) {
+  const std::string golden = std::string{CADRE_SOURCE_DIR} + "/test/unit/golden/command_binary_v1.bin";
+  const std::string seed = std::string{CADRE_SOURCE_DIR} + "/test/fuzz/corpus/command/every-kind.bin";
+  if (std::getenv("CADRE_WRITE_FIXTURE") != nullptr) {
+    std::ofstream{golden, std::ios::binary} << encode_command(fixture_command());
+    std::ofstream{seed, std::ios::binary} << encode_command(fixture_command());
+  }
+  const std::string bytes = read(golden);
+  ASSERT_FALSE(bytes.empty()) << golden;
+  EXPECT_EQ(encode_command(fixture_command()), bytes);
+  EXPECT_EQ(read(seed), bytes);
+  auto back = decode_command(bytes);
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_TRUE(same_command(*back, fixture_command()));
 }
 
 // A journal with JSON entries (written before) and binary ones (written after) replays to the

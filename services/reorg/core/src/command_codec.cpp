@@ -30,6 +30,8 @@ template <class... Ts>
 struct Overloaded : Ts... {
   using Ts::operator()...;
 };
+template <class... Ts>
+Overloaded(Ts...) -> Overloaded<Ts...>;  // clang 14 (the fuzz build) does not deduce aggregates
 
 // The input kinds and value types of format v1 (fixed: journals hold them).
 enum class Kind : std::uint8_t {
