@@ -4,6 +4,7 @@
 // refusal (min_incarnation) up. Each sample is delivered (the writer waits for the link's reader
 // to acknowledge it) before the link is polled, so "ignored" is checked without a sleep.
 #include <chrono>
+#include <map>
 #include <optional>
 #include <thread>
 
@@ -131,6 +132,47 @@ TEST_F(LinkTest, EventsCarryTheIncarnationAndOneOfAnotherIsNotSent) {
   auto wrong = link_->send(event(2, kInc + 1));
   ASSERT_FALSE(wrong.has_value());
   EXPECT_EQ(wrong.error().code, ErrorCode::kInvalidInput);
+}
+
+wire::EventMessage found(std::uint64_t seq, const std::string& object, std::optional<double> sigma = std::nullopt) {
+  reorg::Params params{{"object", reorg::Value{object}}, {"position", reorg::Value{reorg::Point{4, 6}}}};
+  if (sigma) params.emplace("position_sigma", reorg::Value{*sigma});
+  return wire::EventMessage{wire::SenderId{"bridge/p1"}, seq,
+                            reorg::AppEvent{reorg::EventClassId{"identify"}, std::move(params), reorg::GoalId{3}}, kInc};
+}
+
+std::optional<double> sigma_of(const wire::EventMessage& e) {
+  const auto& params = std::get<reorg::AppEvent>(e.body).params;
+  auto it = params.find("position_sigma");
+  if (it == params.end()) return std::nullopt;
+  return std::get<double>(it->second);
+}
+
+// Issue 13: the bridge's confirmed-detection sigma reaches the service as position_sigma.
+TEST(LinkSigma, AddedToEventsNamingAReportedObjectOnly) {
+  const std::map<std::string, double> sigmas{{"p1.1-1", 0.4}, {"p1.1-2", 0.0}};
+  EXPECT_EQ(sigma_of(add_position_sigma(found(1, "p1.1-1"), sigmas, "object", "position_sigma")), 0.4);
+  EXPECT_FALSE(sigma_of(add_position_sigma(found(1, "p1.1-2"), sigmas, "object", "position_sigma")));  // 0: unknown
+  EXPECT_FALSE(sigma_of(add_position_sigma(found(1, "p1.1-9"), sigmas, "object", "position_sigma")));
+  EXPECT_EQ(sigma_of(add_position_sigma(found(1, "p1.1-1", 0.9), sigmas, "object", "position_sigma")), 0.9)
+      << "a sender's own sigma stands";
+  const wire::EventMessage achieved{wire::SenderId{"bridge/p1"}, 2, reorg::GoalAchieved{reorg::GoalId{3}}, kInc};
+  EXPECT_TRUE(std::holds_alternative<reorg::GoalAchieved>(
+      add_position_sigma(achieved, sigmas, "object", "position_sigma").body));
+}
+
+TEST_F(LinkTest, TheReportsSigmaGoesOutWithTheEventThatNamesTheObject) {
+  wire::ObjectReportMessage r{wire::ObjectId{"p1.1-1"}, reorg::Point{4, 6}, wire::ObjectClass::kSuspicious, 1.0,
+                              reorg::AgentId{"p1"}, false};
+  ASSERT_TRUE(link_->report(r, 0.35).has_value());
+  ASSERT_TRUE(link_->send(found(1, "p1.1-1")).has_value());
+  auto e = next_event();
+  ASSERT_TRUE(e.has_value());
+  EXPECT_EQ(sigma_of(*e), 0.35);
+  ASSERT_TRUE(link_->send(found(2, "p1.1-7")).has_value());  // no report with a sigma
+  e = next_event();
+  ASSERT_TRUE(e.has_value());
+  EXPECT_FALSE(sigma_of(*e));
 }
 
 TEST_F(LinkTest, OnlyAcksOfItsSourceAndIncarnationCount) {

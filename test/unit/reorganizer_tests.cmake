@@ -3,3 +3,5 @@
 cadre_add_test(NAME reorganizer_test
   SRCS reorganizer_test.cpp reorganizer_property_test.cpp control_property_test.cpp
   DEPS cadre::reorg_core cadre::testing LABELS unit)
+# The team's object table (objects.hpp): carried objects, position_sigma, snapshots.
+cadre_add_test(NAME objects_test SRCS objects_test.cpp DEPS cadre::reorg_core cadre::testing LABELS unit)

@@ -1,6 +1,8 @@
 #include "cadre/bridge_dds/agent_link.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <deque>
 #include <set>
 #include <utility>
 
@@ -42,6 +44,8 @@ struct AgentLink::Impl {
   std::uint64_t held_epoch = 0;  // the term `held` is of
   bridge::AckGate gate{"", 0};   // the highest term, this source's incarnation and watermark
   std::map<std::uint64_t, reorg::wire::EventMessage> sent;  // of this incarnation, for unregister by key
+  std::map<std::string, double> sigmas;   // report()'s sigma per object id
+  std::deque<std::string> sigma_order;    // oldest first, at most kMaxSigmas
 
   Result<void> write_state(std::int64_t now_ms) {
     ++state.heartbeat;
@@ -146,14 +150,30 @@ Result<void> AgentLink::set_state(const std::map<std::string, double>& possesses
   return {};
 }
 
+wire::EventMessage add_position_sigma(const wire::EventMessage& event, const std::map<std::string, double>& sigmas,
+                                      const std::string& object_param, const std::string& sigma_param) {
+  const auto* app = std::get_if<reorg::AppEvent>(&event.body);
+  if (app == nullptr || sigma_param.empty() || app->params.contains(sigma_param)) return event;
+  auto it = app->params.find(object_param);
+  const auto* object = it == app->params.end() ? nullptr : std::get_if<std::string>(&it->second);
+  if (object == nullptr) return event;
+  auto s = sigmas.find(*object);
+  if (s == sigmas.end() || !(s->second > 0.0)) return event;
+  wire::EventMessage out = event;
+  std::get<reorg::AppEvent>(out.body).params.emplace(sigma_param, reorg::Value{s->second});
+  return out;
+}
+
 Result<void> AgentLink::send(const wire::EventMessage& event) {
   if (event.incarnation != impl_->gate.incarnation()) {
     return fail(ErrorCode::kInvalidInput, "event {} of incarnation {}: the link sends incarnation {}", event.seq,
                 event.incarnation, impl_->gate.incarnation());
   }
-  auto w = wire::to_wire(event);
+  const wire::EventMessage out =
+      add_position_sigma(event, impl_->sigmas, impl_->config.object_param, impl_->config.sigma_param);
+  auto w = wire::to_wire(out);
   if (auto ok = impl_->event_writer->write(*w); !ok) return ok;
-  impl_->sent.insert_or_assign(event.seq, event);
+  impl_->sent.insert_or_assign(out.seq, out);
   return {};
 }
 
@@ -172,7 +192,17 @@ Result<void> AgentLink::forget_through(std::uint64_t watermark) {
   return {};
 }
 
-Result<void> AgentLink::report(const wire::ObjectReportMessage& object) {
+Result<void> AgentLink::report(const wire::ObjectReportMessage& object, double sigma_m) {
+  Impl& n = *impl_;
+  if (std::isfinite(sigma_m) && sigma_m > 0.0) {
+    const std::string& id = object.object.value();
+    if (!n.sigmas.contains(id)) n.sigma_order.push_back(id);
+    n.sigmas.insert_or_assign(id, sigma_m);
+    while (n.sigma_order.size() > kMaxSigmas) {
+      n.sigmas.erase(n.sigma_order.front());
+      n.sigma_order.pop_front();
+    }
+  }
   auto w = wire::to_wire(object);
   return impl_->object_writer->write(*w);
 }

@@ -1,6 +1,8 @@
 #include "cadre/reorg/objects.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 #include <limits>
 
 #include <fmt/format.h>
@@ -24,44 +26,83 @@ Result<ObjectTable::Association> ObjectTable::associate(const AppEvent& report, 
     return fail(ErrorCode::kInvalidInput, "object report '{}': no point parameter '{}'", report.cls.value(),
                 p.position_param);
   }
+  // The reporter's uncertainty, if it sends one (0: not estimated).
+  double sigma = 0.0;
+  if (auto sp = report.params.find(p.sigma_param); !p.sigma_param.empty() && sp != report.params.end()) {
+    const auto* d = std::get_if<double>(&sp->second);
+    const auto* i = std::get_if<std::int64_t>(&sp->second);
+    sigma = d != nullptr ? *d : i != nullptr ? static_cast<double>(*i) : -1.0;
+    if (!std::isfinite(sigma) || sigma < 0.0 || sigma > 1e6) {
+      return fail(ErrorCode::kInvalidInput, "object report '{}': parameter '{}' must be a number of metres >= 0",
+                  report.cls.value(), p.sigma_param);
+    }
+  }
   std::string reported_as = "?";
   if (auto id = report.params.find(p.id_param); id != report.params.end()) {
     if (const auto* s = std::get_if<std::string>(&id->second)) reported_as = *s;
   }
-  // The nearest known object within the gate (the lowest number on a tie).
+  const auto merge_into = [&](std::uint64_t n, double d, bool named) {
+    TrackedObject& o = objects_.at(n);
+    if (named) {
+      o.position = *at;  // it is where the report says now (e.g. carried there)
+      o.sigma_m = sigma;
+    } else if (o.sigma_m > 0.0 && sigma > 0.0) {
+      const double vo = o.sigma_m * o.sigma_m;
+      const double vr = sigma * sigma;
+      const double w = std::min(vr / vo, static_cast<double>(kMaxWeight));
+      o.position = Point{(o.position.x * w + at->x) / (w + 1.0), (o.position.y * w + at->y) / (w + 1.0)};
+      o.sigma_m = std::max(kMinSigma, std::sqrt(vo * vr / (vo + vr)));
+    } else {
+      const double w = static_cast<double>(std::min(o.reports, kMaxWeight));
+      o.position = Point{(o.position.x * w + at->x) / (w + 1.0), (o.position.y * w + at->y) / (w + 1.0)};
+    }
+    ++o.reports;
+    o.last_reporter = reporter;
+    ++merged_;
+    Association out;
+    out.merged = true;
+    out.object = o.id;
+    out.log = named ? fmt::format("object report '{}' of {} at ({:g}, {:g}) names {}: it is there now ({} reports): "
+                                  "merged",
+                                  reported_as, reporter, at->x, at->y, o.id, o.reports)
+                    : fmt::format("object report '{}' of {} at ({:g}, {:g}) is {} ({:.2f} m from it; {} reports): "
+                                  "merged",
+                                  reported_as, reporter, at->x, at->y, o.id, d, o.reports);
+    return out;
+  };
+  // A report naming a known object by the table's id is that object.
+  if (const TrackedObject* named = find(reported_as)) {
+    const std::uint64_t n = std::stoull(named->id.substr(7));
+    return merge_into(n, std::hypot(named->position.x - at->x, named->position.y - at->y), true);
+  }
+  // The nearest known object within its gate (the lowest number on a tie).
   const TrackedObject* nearest = nullptr;
   std::uint64_t nearest_n = 0;
   double best = std::numeric_limits<double>::infinity();
   for (const auto& [n, o] : objects_) {
     const double d = std::hypot(o.position.x - at->x, o.position.y - at->y);
-    if (d <= p.gate_m && d < best) {
+    const double gate = o.sigma_m > 0.0 && sigma > 0.0
+                            ? std::max(p.gate_m, kGateSigmas * std::hypot(o.sigma_m, sigma))
+                            : p.gate_m;
+    if (d <= gate && d < best) {
       best = d;
       nearest = &o;
       nearest_n = n;
     }
   }
+  if (nearest != nullptr) return merge_into(nearest_n, best, false);
   Association out;
-  if (nearest != nullptr) {
-    TrackedObject& o = objects_.at(nearest_n);
-    const double w = static_cast<double>(std::min(o.reports, kMaxWeight));
-    o.position = Point{(o.position.x * w + at->x) / (w + 1.0), (o.position.y * w + at->y) / (w + 1.0)};
-    ++o.reports;
-    o.last_reporter = reporter;
-    ++merged_;
-    out.merged = true;
-    out.object = o.id;
-    out.log = fmt::format("object report '{}' of {} at ({:g}, {:g}) is {} ({:.2f} m from it; {} reports): merged",
-                          reported_as, reporter, at->x, at->y, o.id, best, o.reports);
-    return out;
-  }
   const std::uint64_t n = next_++;
-  TrackedObject o{object_id(n), *at, 1, reporter, reporter};
+  TrackedObject o{object_id(n), *at, sigma, 1, reporter, reporter};
   out.object = o.id;
   AppEvent event = report;
   event.params.insert_or_assign(p.id_param, Value{o.id});
+  event.params.erase(p.sigma_param);  // the table's, not the goal model's
   out.event = std::move(event);
-  out.log = fmt::format("object report '{}' of {} at ({:g}, {:g}): new object {}", reported_as, reporter, at->x, at->y,
-                        o.id);
+  out.log = sigma > 0.0 ? fmt::format("object report '{}' of {} at ({:g}, {:g}) sigma {:g} m: new object {}",
+                                      reported_as, reporter, at->x, at->y, sigma, o.id)
+                        : fmt::format("object report '{}' of {} at ({:g}, {:g}): new object {}", reported_as,
+                                      reporter, at->x, at->y, o.id);
   objects_.emplace(n, std::move(o));
   while (objects_.size() > kMaxObjects) objects_.erase(objects_.begin());
   return out;
@@ -98,12 +139,14 @@ const TrackedObject* ObjectTable::find(std::string_view id) const {
 json ObjectTable::encode() const {
   json list = json::array();
   for (const auto& [n, o] : objects_) {
-    list.push_back({{"n", n},
-                    {"x", o.position.x},
-                    {"y", o.position.y},
-                    {"reports", o.reports},
-                    {"first_reporter", o.first_reporter},
-                    {"last_reporter", o.last_reporter}});
+    json e{{"n", n},
+           {"x", o.position.x},
+           {"y", o.position.y},
+           {"reports", o.reports},
+           {"first_reporter", o.first_reporter},
+           {"last_reporter", o.last_reporter}};
+    if (o.sigma_m > 0.0) e["sigma"] = o.sigma_m;  // absent: not known (and snapshots from before it)
+    list.push_back(std::move(e));
   }
   return {{"next", next_}, {"merged", merged_}, {"objects", std::move(list)}};
 }
@@ -143,9 +186,16 @@ Result<ObjectTable> ObjectTable::decode(std::optional<ObjectPolicy> policy, cons
     if (num <= last || num >= t.next_) return bad(fmt::format("object number {} out of order or not below next", num));
     if (!std::isfinite(at.x) || !std::isfinite(at.y)) return bad(fmt::format("object {}: position not finite", num));
     if (reports->get<std::uint64_t>() == 0) return bad(fmt::format("object {}: no reports", num));
+    double sigma = 0.0;
+    if (const json* sg = field("sigma")) {
+      if (!sg->is_number() || !std::isfinite(sg->get<double>()) || sg->get<double>() < 0.0) {
+        return bad(fmt::format("object {}: sigma must be a finite number >= 0", num));
+      }
+      sigma = sg->get<double>();
+    }
     last = num;
-    t.objects_.emplace(num, TrackedObject{object_id(num), at, reports->get<std::uint64_t>(), first->get<std::string>(),
-                                          latest->get<std::string>()});
+    t.objects_.emplace(num, TrackedObject{object_id(num), at, sigma, reports->get<std::uint64_t>(),
+                                          first->get<std::string>(), latest->get<std::string>()});
   }
   return t;
 }

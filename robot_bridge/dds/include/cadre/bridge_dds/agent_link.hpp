@@ -22,6 +22,11 @@
 // Acks (bridge::AckGate, robot_bridge/core/include/cadre/bridge/sender.hpp): only those of this
 // source count; a refusal of this incarnation is passed up (LinkUpdate::renew_above) for the
 // outbox to start a new one; otherwise only a watermark of this incarnation is (LinkUpdate::acked).
+// Position uncertainty (issue 13): report(object, sigma_m) remembers the report's 1-sigma
+// position uncertainty (the bridge's confirmed detection, ObjectNote::sigma_m), and every later
+// event sent whose `object_param` names that object and that has no `sigma_param` goes out with
+// it (position_sigma, metres), which the service's object table uses in its association gate;
+// without a sigma (0) nothing is added, as old senders do (add_position_sigma).
 // Thread-safety: one thread.
 #pragma once
 
@@ -44,7 +49,17 @@ struct LinkConfig {
   std::int64_t lease_ms = 500;
   std::uint32_t domain_id = 0;
   std::uint64_t incarnation = 0;  // the sender's (>= 1): Outbox::incarnation()
+  std::string object_param = "object";          // the events' parameter naming an object
+  std::string sigma_param = "position_sigma";   // the parameter send() adds from report()'s sigma
 };
+
+// `event` with `sigma_param` = sigmas[object] added when it is an AppEvent whose `object_param`
+// (a string) names an object of `sigmas` with a sigma > 0 and it has no `sigma_param` yet;
+// otherwise `event` as it is.
+[[nodiscard]] reorg::wire::EventMessage add_position_sigma(const reorg::wire::EventMessage& event,
+                                                           const std::map<std::string, double>& sigmas,
+                                                           const std::string& object_param,
+                                                           const std::string& sigma_param);
 
 struct HeldGoal {
   std::uint64_t goal = 0;
@@ -91,7 +106,10 @@ class AgentLink {
   [[nodiscard]] Result<void> send(const reorg::wire::EventMessage& event);
   [[nodiscard]] Result<void> forget(std::uint64_t seq);  // unregister an acknowledged event
   [[nodiscard]] Result<void> forget_through(std::uint64_t watermark);  // every sent seq <= watermark
-  [[nodiscard]] Result<void> report(const reorg::wire::ObjectReportMessage& object);
+  // sigma_m: the reported position's 1-sigma uncertainty (m; 0: not estimated), for the events
+  // that name the object (see the header comment). The last kMaxSigmas objects' are kept.
+  static constexpr std::size_t kMaxSigmas = 1024;
+  [[nodiscard]] Result<void> report(const reorg::wire::ObjectReportMessage& object, double sigma_m = 0.0);
   [[nodiscard]] Result<LinkUpdate> poll(std::int64_t now_ms);
 
   struct Impl;

@@ -2,8 +2,16 @@
 // names the event its robots raise when they find an object (ObjectPolicy in organization.hpp,
 // the organization file's `objects:` section); every such report goes through the table before the goal model
 // sees it:
-//  - within `gate_m` of a known object (found by any robot, identified or not), it is that
-//    object: its position estimate is refined and the report goes no further (no new goal);
+//  - a report naming a known object by the table's id ("object-N", e.g. its carrier saying
+//    where it has the object now, or a robot that recognised it) is that object, wherever it
+//    is: its position becomes the report's (the object moved) and the report goes no further;
+//  - within the gate of a known object (found by any robot, identified, carried or disposed:
+//    whatever state its goals are in), it is that object: its position estimate is refined and
+//    the report goes no further (no new goal). The gate is `gate_m`, widened to 3 sigma of the
+//    combined uncertainty when both the report and the object have one (the report's
+//    `sigma_param`, position_sigma: the bridge's confirmed-detection sigma);
+//  - the refinement weighs the report against the estimate by their variances when both are
+//    known (the estimate at most kMaxWeight times a report), else by report count;
 //  - otherwise it is a new object: the table gives it the next id ("object-1", "object-2", ...:
 //    unique across robots, role instances and restarts, since the table is replicated state),
 //    the report's id parameter is replaced by it, and the goal model creates its goals;
@@ -38,6 +46,7 @@ namespace cadre::reorg {
 struct TrackedObject {
   std::string id;             // "object-N"
   Point position;             // the mean of its reports (the last kMaxWeight count fully)
+  double sigma_m = 0.0;       // the estimate's 1-sigma uncertainty (m); 0: not known
   std::uint64_t reports = 0;  // how many reports it has merged (the first included)
   std::string first_reporter;
   std::string last_reporter;
@@ -47,6 +56,8 @@ class ObjectTable {
  public:
   static constexpr std::size_t kMaxObjects = 16'384;
   static constexpr std::uint64_t kMaxWeight = 20;  // a position estimate follows a moved object
+  static constexpr double kMinSigma = 0.02;         // an estimate's sigma never falls below this (m)
+  static constexpr double kGateSigmas = 3.0;        // the gate's width in combined sigmas
 
   ObjectTable() = default;
   explicit ObjectTable(std::optional<ObjectPolicy> policy) : policy_(std::move(policy)) {}
@@ -59,7 +70,9 @@ class ObjectTable {
   };
   // Whether `e` is an object report under the policy (and so goes through associate()).
   [[nodiscard]] bool is_report(const AppEvent& e) const { return policy_ && e.cls == policy_->report; }
-  // A report lacking a point position is not associated: kInvalidInput (the input is rejected).
+  // A report lacking a point position, or with a sigma that is not a finite number >= 0, is
+  // not associated: kInvalidInput (the input is rejected). The sigma parameter is removed from
+  // the event passed on.
   [[nodiscard]] Result<Association> associate(const AppEvent& report, const std::string& reporter);
 
   // Another event about a known object (its id parameter names one: "object-N", as the goals

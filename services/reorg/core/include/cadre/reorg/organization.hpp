@@ -121,6 +121,10 @@ struct ObjectPolicy {
   std::string id_param;        // its string parameter naming the object (replaced by the table's id)
   std::string position_param;  // its point parameter
   double gate_m = 3.0;         // a report this close to a known object (or closer) is that object
+  // Its optional number parameter: the reporter's 1-sigma position uncertainty (m; 0 or absent:
+  // not estimated). Consumed by the object table (objects.hpp), never passed to the goal model,
+  // so the report event need not declare it and old senders, without it, work as before.
+  std::string sigma_param = "position_sigma";
   SourceLocation where;
 };
 
