@@ -270,7 +270,7 @@ TEST_F(Control, AReturningAgentGetsWorkBackFromTheOneThatTookItOver) {
   const auto kept = cc_.assignments();
   auto back = cc_.apply(AgentJoined{make(cc_.organization(), "r2", "Robot")});
   ASSERT_TRUE(back);
-  EXPECT_EQ(back->mode, StepMode::kFull);
+  EXPECT_EQ(back->mode, StepMode::kPartial);  // on_change: not a full one, see below
   EXPECT_EQ(back->rebalanced, 1);
   EXPECT_EQ(loads(cc_)["r1"], 2);
   EXPECT_EQ(loads(cc_)["r2"], 1);
@@ -309,12 +309,35 @@ TEST_F(Control, AnAgentAtALowerPotentialGetsNothingByRebalancing) {
   ASSERT_TRUE(cc_.apply(AgentLost{AgentId{"r2"}}));
   EXPECT_EQ(loads(cc_)["r1"], 2);
   Agent weak = make(cc_.organization(), "r2", "Robot");
-  weak.possesses[CapabilityId{"move"}] = 0.5;
+  weak.possesses[CapabilityId{"move"}] = 0.5;  // below balance_tolerance (0.1) of r1's 1.0
   auto r = cc_.apply(AgentJoined{weak});
   ASSERT_TRUE(r);
   EXPECT_EQ(r->rebalanced, 0);
   EXPECT_EQ(loads(cc_)["r1"], 2);
   EXPECT_EQ(cc_.oaf(), 4 * kScoreOne);
+}
+
+// Sensor health differs a little between equal robots: a recovery within balance_tolerance
+// still takes work back, and it is no full reorganization (which would hand every patrol to the
+// robot whose camera scores highest).
+TEST_F(Control, ARecoveryWithinTheToleranceRebalancesWithoutAFullReorganization) {
+  ASSERT_TRUE(cc_.apply(AgentJoined{make(cc_.organization(), "r3", "Robot")}));
+  patrols(3);
+  ASSERT_TRUE(cc_.apply(PossessesChanged{AgentId{"r1"}, CapabilityId{"move"}, 0.93}));
+  ASSERT_TRUE(cc_.apply(AgentLost{AgentId{"r3"}}));
+  ASSERT_TRUE(cc_.apply(PossessesChanged{AgentId{"r2"}, CapabilityId{"move"}, 0.0}));
+  EXPECT_EQ(loads(cc_)["r1"], 3);
+  Agent back = make(cc_.organization(), "r3", "Robot");
+  back.possesses[CapabilityId{"move"}] = 0.9;  // >= 0.9 x 0.93
+  auto r = cc_.apply(AgentJoined{back});
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->mode, StepMode::kPartial);
+  EXPECT_EQ(loads(cc_)["r1"], 2);
+  EXPECT_EQ(loads(cc_)["r3"], 1);
+  // r2's camera comes back better than both: it takes one, r1 keeps one (no full move).
+  r = cc_.apply(PossessesChanged{AgentId{"r2"}, CapabilityId{"move"}, 1.0});
+  ASSERT_TRUE(r);
+  EXPECT_EQ(loads(cc_), (std::map<std::string, int>{{"laptop", 2}, {"r1", 1}, {"r2", 1}, {"r3", 1}}));
 }
 
 TEST_F(Control, TheOperatorsFullReorganizationBalancesTheWorkload) {

@@ -835,15 +835,21 @@ TEST(ReorganizerRebalance, MovesTheFewestGoalsToBalanceEqualAgents) {
   }
 }
 
-TEST(ReorganizerRebalance, NeverLowersTheOafAndIgnoresPartial) {
-  const Organization org = patrol_org();
+TEST(ReorganizerRebalance, LosesAtMostTheToleranceOfPotentialAlsoInPartial) {
+  Organization org = patrol_org();
   const ReorgResult weaker =
       solve(held_by_a(org, {make_agent("a", {{"move", 1.0}}), make_agent("b", {{"move", 0.5}})}, 4, ReorgMode::kFull));
   EXPECT_EQ(load_of(weaker), (std::map<std::string, int>{{"a", 4}}));
   EXPECT_EQ(weaker.rebalanced, 0);
-  const ReorgResult partial =
-      solve(held_by_a(org, {make_agent("a", {{"move", 1.0}}), make_agent("b", {{"move", 1.0}})}, 4, ReorgMode::kPartial));
-  EXPECT_EQ(load_of(partial), (std::map<std::string, int>{{"a", 4}}));
+  // 0.92 is within the default tolerance (0.1) of 1.0; kPartial rebalances too.
+  const ReorgResult near = solve(held_by_a(org, {make_agent("a", {{"move", 1.0}}), make_agent("b", {{"move", 0.92}})},
+                                           4, ReorgMode::kPartial));
+  EXPECT_EQ(load_of(near), (std::map<std::string, int>{{"a", 2}, {"b", 2}}));
+  EXPECT_EQ(near.oaf, 2 * kScoreOne + 2 * 920'000);
+  org.policies.reorganization.balance_tolerance = 0.0;
+  const ReorgResult exact = solve(held_by_a(org, {make_agent("a", {{"move", 1.0}}), make_agent("b", {{"move", 0.92}})},
+                                            4, ReorgMode::kPartial));
+  EXPECT_EQ(load_of(exact), (std::map<std::string, int>{{"a", 4}}));
 }
 
 TEST(ReorganizerRebalance, KeepsPinsCapacityAndOneRole) {

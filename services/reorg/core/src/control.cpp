@@ -423,7 +423,9 @@ Result<StepReport> ControlComponent::run(Plan plan) {
     problem.agents = available_agents();
     problem.goals = std::move(active_);
     problem.current = std::move(assignments_);
-    problem.mode = rebalance ? ReorgMode::kFull : plan.forced_mode.value_or(org_->policies.reorganization.on_change);
+    // A recovery rebalances in the on_change mode: a full reorganization on every capability
+    // improvement would hand every goal to whichever agent's sensor scores a little higher.
+    problem.mode = plan.forced_mode.value_or(org_->policies.reorganization.on_change);
     problem.rebalance = rebalance;
     auto result = reorganize(problem);
     active_ = std::move(problem.goals);

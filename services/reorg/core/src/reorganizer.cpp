@@ -3,6 +3,7 @@
 #include "cadre/reorg/reorganizer.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <utility>
 
@@ -46,6 +47,7 @@ Result<Prepared> Prepared::make(const ReorgProblem& problem) {
   p.one_role_ = ap.one_role_per_agent;
   p.stability_ = org.policies.reorganization.stability;
   p.least_workload_ = org.policies.reorganization.least_workload;
+  p.balance_tolerance_ = std::clamp(org.policies.reorganization.balance_tolerance, 0.0, 1.0);
 
   // Agents by id.
   const auto agent_order = canonical_order(problem.agents.size(), [&](int x, int y) {
@@ -310,7 +312,9 @@ int Prepared::rebalance(std::vector<Pick>& picks) const {
           if (load[bi] > load[ai] - 2) break;
           if (++checks > kMaxChecks) break;
           if (load[bi] >= capacity_ || !pin_allows(b, g)) continue;
-          const auto [r, s] = role_for(b, g, pk.potential);
+          const auto floor = static_cast<Score>(
+              std::ceil((1.0 - balance_tolerance_) * static_cast<double>(pk.potential) - 1e-9));
+          const auto [r, s] = role_for(b, g, floor);
           if (r == kNone) continue;
           pk = Pick{.agent = b, .role = r, .potential = s};
           held[ai].erase(held[ai].begin() + static_cast<std::ptrdiff_t>(k));
@@ -340,8 +344,7 @@ Result<ReorgResult> reorganize(const ReorgProblem& problem) {
     auto answer = glpk ? detail::solve_mip(p, problem.work_limit)
                        : detail::solve_bnb(p, problem.work_limit, problem.one_role_dives);
     if (!answer) return std::unexpected(answer.error());
-    const bool balance = problem.rebalance && p.mode() == ReorgMode::kFull;
-    const int rebalanced = balance ? p.rebalance(answer->picks) : 0;
+    const int rebalanced = problem.rebalance ? p.rebalance(answer->picks) : 0;
     ReorgResult out = p.to_result(answer->picks, glpk ? "mip" : "bnb");
     out.gap = answer->gap;
     out.work = answer->work;
@@ -350,7 +353,7 @@ Result<ReorgResult> reorganize(const ReorgProblem& problem) {
   }
   auto picks = detail::solve_flow(p);
   if (!picks) return std::unexpected(picks.error());
-  const int rebalanced = problem.rebalance && p.mode() == ReorgMode::kFull ? p.rebalance(*picks) : 0;
+  const int rebalanced = problem.rebalance ? p.rebalance(*picks) : 0;
   ReorgResult out = p.to_result(*picks, "flow");
   out.rebalanced = rebalanced;
   return out;
@@ -426,7 +429,7 @@ std::vector<std::string> check_policies(const ReorgProblem& problem, const Reorg
       }
     }
   }
-  if (p.mode() == ReorgMode::kPartial) {
+  if (p.mode() == ReorgMode::kPartial && !problem.rebalance) {
     for (int g = 0; g < goals; ++g) {
       if (!p.fixed(g)) continue;
       const auto& pk = picks[static_cast<std::size_t>(g)];

@@ -118,6 +118,7 @@ class Prepared {
   bool one_role_ = false;
   bool stability_ = true;
   bool least_workload_ = true;
+  double balance_tolerance_ = 0.0;
 
   std::vector<const Agent*> agents_;
   std::vector<const GoalToAssign*> goals_;

@@ -23,9 +23,10 @@
 //    keep their agent and role with their potential recomputed (StepReport::updated);
 //  - an agent recovers (joins or comes back, is readmitted, a role is allowed to it again, a
 //    capability improves) or the operator asks for a full reorganization, under the policy
-//    least_workload: a full reorganization with workload rebalancing (ReorgProblem::rebalance),
-//    so that goals taken over by others while it was away go back to it (at no loss of oaf)
-//    instead of staying with whoever took them (stability alone never moves them);
+//    least_workload: the reorganization (on_change's mode; the operator's: full) rebalances
+//    the workload (ReorgProblem::rebalance), so that goals taken over by others while it was
+//    away go back to it (within balance_tolerance of the holder's potential) instead of staying
+//    with whoever took them (stability alone never moves them);
 //  - a goal that no live agent can pursue is reported (behavioural policy `unassignable`,
 //    e.g. escalate to the operator) and retried at every later reorganization.
 //

@@ -100,6 +100,11 @@ struct ReorganizationPolicies {
   // Reorganize when a current assignment's potential falls below this fraction of what it was
   // when made (0 disables; a potential of 0 always reorganizes).
   double degrade_threshold = 0.0;
+  // Rebalancing (reorganizer.hpp, ReorgProblem::rebalance) may move a goal to a less loaded
+  // agent whose potential for it is at least (1 - balance_tolerance) x its holder's: equally
+  // able robots differ by their sensors' health scores (a camera at 0.95 or 0.97), and an exact
+  // tie would leave a recovered robot idle. In [0, 1]; 0: only at no loss of potential.
+  double balance_tolerance = 0.1;
 };
 
 // Behavioural policy: when `on` happens, do `action` (e.g. unassignable -> escalate).

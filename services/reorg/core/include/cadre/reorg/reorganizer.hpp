@@ -127,18 +127,20 @@ struct ReorgProblem {
   // kBranchAndBound: false leaves out the dives that give the first incumbent, so the search
   // alone must find the answer (tests check its branching and symmetry rules this way).
   bool one_role_dives = true;
-  // Workload rebalancing (kFull only; ignored in kPartial): after the optimum above, goals move
-  // one at a time from the most loaded agent to an agent carrying at least two fewer that every
-  // assignment policy lets take the goal at a potential no lower than its holder's (so oaf never
-  // falls; each move lowers sum(load^2) by at least 2), until no such move is left. The moved
-  // goal is the holder's highest-id movable one, its new agent the least loaded able one (then
-  // the smallest id), in the agent's current role if one_role_per_agent, else its best role.
-  // It trades stability (criterion 2) for workload balance: the Control Component sets it when
-  // an agent recovered (returned, readmitted, a capability improved) and on an operator's full
-  // reorganization, so that a recovered agent gets work back from one that took over its goals.
-  // A local search, not the lexicographic (oaf, workload, moved) optimum across goal classes;
-  // it stops after 1e7 candidate checks (counted, never timed: every replica stops at the same
-  // point). Recorded in ReorgResult::rebalanced.
+  // Workload rebalancing (either mode): after the optimum above, goals move one at a time from
+  // the most loaded agent to an agent carrying at least two fewer that every assignment policy
+  // lets take the goal at a potential of at least (1 - balance_tolerance) x its holder's (the
+  // organization's reorganization policy; 0: no loss of oaf), until no such move is left (each
+  // move lowers sum(load^2) by at least 2, so it ends). The moved goal is the holder's
+  // highest-id movable one, its new agent the least loaded able one (then the smallest id), in
+  // the agent's current role if one_role_per_agent, else its best role. It trades stability
+  // (criterion 2; in kPartial, keeping every valid assignment) and at most the tolerance of oaf
+  // per moved goal for workload balance: the Control Component sets it when an agent recovered
+  // (returned, readmitted, a capability improved) and on an operator's full reorganization, so
+  // that a recovered agent gets work back from one that took over its goals. A local search, not
+  // a lexicographic optimum across goal classes; it stops after 1e7 candidate checks (counted,
+  // never timed: every replica stops at the same point). Recorded in ReorgResult::rebalanced;
+  // check_policies does not expect kPartial's kept assignments kept when it is set.
   bool rebalance = false;
 };
 
