@@ -148,7 +148,8 @@ policies:
     least_workload: true                        # section 4: new goals go to the agent with the fewest assignments;
                                                 # an agent that recovers (comes back, a capability improves) or the
                                                 # operator's `reorganize full` rebalances: goals taken over while it
-                                                # was away go back to it at no loss of oaf (services/reorg/README.md)
+                                                # was away go back to it when its potential is within 10 % of the
+                                                # holder's (balance_tolerance; services/reorg/README.md)
     stability: true
     on_change: partial
   behavioural:
