@@ -11,7 +11,7 @@
 # time went).
 # Usage: deploy/demo.sh [options] [SECONDS: the live run's bound in real time, 300]
 #   --world ied-lab|sim11|FILE  the live run's world (default ied-lab; sim11: Figure 7's 11 robots)
-#   --time-scale S              simulated seconds per real second (default 3)
+#   --time-scale S              simulated seconds per real second, for cadre-sim and every cadre-bridge (default 3)
 #   --png FILE, --jsonl FILE    also write a picture of the run / its timeline as JSON Lines
 #   --interactive               leave the team running and attach an interactive cadre-console
 #   --json                      cadre-plan's output as JSON

@@ -15,7 +15,8 @@
 # each robot's time went, each process's CPU and memory).
 # Usage: deploy/sim-team.sh [options] [SECONDS] (default 300); --help.
 #   --world NAME|FILE   a world of config/worlds/ (ied-lab: 5 robots, sim11: Figure 7's 11) or a file
-#   --time-scale S      the simulator runs S times faster than real time (default 1; the demo uses 3)
+#   --time-scale S      the simulator runs S times faster than real time, and the bridges keep their
+#                       timing rules in its time (cadre-bridge --time-scale; default 1; the demo uses 3)
 #   --camera-hz R       every camera's frame rate in simulated time (default the world's, 5 Hz,
 #                       lowered so that all cameras together send at most 50 frames per real
 #                       second: cadre-sim renders them in one thread; sim11 at 3x: 1.5 Hz)
@@ -199,7 +200,7 @@ while read -r id x y theta devs; do
   case ",$devs," in *,trace_detector,*|*,gripper,*) devices[3]="sim:$dir/sim/$id.can" ;; esac
   "$build/robot_bridge/app/cadre-bridge" --robot "$dir/robots/$cfg.yaml" --org "$org" --id "$id" \
     --map "$world_file" --base "127.0.0.1:$(( port + i ))" --start-pose "$x,$y,$theta" \
-    --state-file "$dir/$id.outbox.json" --domain "$domain" "${devices[@]}" 2> "$dir/$id.err" & pids+=($!)
+    --state-file "$dir/$id.outbox.json" --domain "$domain" --time-scale "$scale" "${devices[@]}" 2> "$dir/$id.err" & pids+=($!)
   bridge_pid[$id]=$!
   disown $!
   follow "$id" "$dir/$id.err" 'started goal|stopped goal|event [0-9]+|achieved|failed|cannot|replanned|recovery|possesses ' \

@@ -45,8 +45,16 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::Range(0u, 232u));
   app.add_option("--lease-ms", o.lease_ms, "liveliness lease")->capture_default_str()
       ->check(CLI::Range(std::int64_t{10}, std::int64_t{3600000}));
-  app.add_option("--tick-ms", o.tick_ms, "loop period")->capture_default_str()
+  app.add_option("--tick-ms", o.tick_ms, "loop period, real time (at --time-scale S a tick is S x this simulated)")
+      ->capture_default_str()
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1000}));
+  app.add_option("--time-scale", o.time_scale,
+                 "simulated seconds per real second, as cadre-sim --time-scale (1: a real robot). The roles'\n"
+                 "rates, navigation recovery timers (stalled, blocked, no progress, back-off), role timeouts\n"
+                 "(approach, sampling, gripper) and trace and sonar ages hold in simulated time; the loop period\n"
+                 "(--tick-ms), the liveliness lease, event resends, the base link's keep-alive and reconnect, CAN\n"
+                 "heartbeats and the camera's freshness stay real time")
+      ->capture_default_str()->check(CLI::Range(0.01, 100.0));
   app.footer("Exit codes: 0 stopped by SIGTERM/SIGINT, 1 DDS or outbox failure while running, 2 bad flags,\n"
              "config, state dir or device. Example (with cadre-sim running):\n"
              "  cadre-bridge --robot config/robots/patroller.yaml --org config/organizations/ied.yaml \\\n"

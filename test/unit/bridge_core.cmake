@@ -1,5 +1,6 @@
 # Unit tests of robot_bridge/core (cadre::bridge_core): geometry, roles, RCC, health, config,
-# outbox (incarnations, state folder, lock) and the sender rules (acks, terms).
+# outbox (incarnations, state folder, lock), the sender rules (acks, terms) and the scaled clock
+# (--time-scale: role periods and recovery timers in the world's time).
 cadre_add_test(NAME bridge_core_test
   SRCS ${CMAKE_CURRENT_LIST_DIR}/bridge_core_geometry_test.cpp
        ${CMAKE_CURRENT_LIST_DIR}/bridge_core_roles_test.cpp
@@ -9,6 +10,7 @@ cadre_add_test(NAME bridge_core_test
        ${CMAKE_CURRENT_LIST_DIR}/bridge_core_outbox_test.cpp
        ${CMAKE_CURRENT_LIST_DIR}/bridge_core_sender_test.cpp
        ${CMAKE_CURRENT_LIST_DIR}/bridge_core_objects_test.cpp
+       ${CMAKE_CURRENT_LIST_DIR}/bridge_core_scaled_clock_test.cpp
   DEPS cadre::bridge_core cadre::reorg_config nlohmann_json::nlohmann_json
   LABELS unit)
 # cadre-bridge and cadre-test-agent refuse a state folder they cannot use, or a state file another

@@ -82,5 +82,20 @@ TEST_F(StateCli, AStateFileHeldByAnotherProcessIsRefused) {
   }
 }
 
+// --time-scale: a scale that is not > 0 is refused (exit 2) before DDS; --help says what runs in
+// simulated time and what stays real.
+TEST_F(StateCli, TheBridgeRefusesATimeScaleThatIsNotPositiveAndItsHelpSaysWhatIsScaled) {
+  for (const char* bad : {"0", "-3", "abc"}) {
+    const Outcome r = run(bridge((dir_ / "s").string()) + " --time-scale " + bad);
+    EXPECT_EQ(r.code, 2) << bad << ": " << r.output;
+    EXPECT_NE(r.output.find("--time-scale"), std::string::npos) << r.output;
+  }
+  const Outcome help = run(fmt::format("{} --help", CADRE_BRIDGE));
+  EXPECT_EQ(help.code, 0) << help.output;
+  EXPECT_NE(help.output.find("--time-scale"), std::string::npos) << help.output;
+  EXPECT_NE(help.output.find("hold in simulated time"), std::string::npos) << help.output;
+  EXPECT_NE(help.output.find("liveliness lease"), std::string::npos) << help.output;
+}
+
 }  // namespace
 }  // namespace cadre::bridge

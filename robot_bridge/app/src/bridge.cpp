@@ -21,6 +21,7 @@
 #include "cadre/bridge/outbox.hpp"
 #include "cadre/bridge/pose_history.hpp"
 #include "cadre/bridge/robot_config.hpp"
+#include "cadre/bridge/scaled_clock.hpp"
 #include "cadre/bridge/role_control.hpp"
 #include "cadre/bridge_dds/agent_link.hpp"
 #include "cadre/camera/detector.hpp"
@@ -146,6 +147,8 @@ struct Bridge::Impl {
   std::optional<bridge::RoleControl> rcc;
   std::unique_ptr<bridge::FileStateStore> store;
   std::optional<bridge::Outbox> outbox;
+  // The world's time (--time-scale): what the roles, their navigation and the trace readings' ages see.
+  bridge::ScaledClock clock;
 
   Eigen::Vector3d start = Eigen::Vector3d::Zero();
   // The odometry's world poses by the time their SIP was read (one sample per new SIP).
@@ -183,7 +186,7 @@ struct Bridge::Impl {
   Eigen::Vector3d world_pose() const;
   void read_camera(TimePoint now);
   void place_frame(TimePoint now, bool force);
-  void read_bus(TimePoint now);
+  void read_bus(TimePoint now, TimePoint sim);   // sim: the trace readings' stamps (the roles' time)
   bridge::HealthReadings readings(TimePoint now) const;
   Result<void> act(const bridge::TickOutput& out, TimePoint now);
   void renew(std::uint64_t above);
@@ -305,14 +308,14 @@ void Bridge::Impl::place_frame(TimePoint now, bool force) {
   frame_pose = *pose;
 }
 
-void Bridge::Impl::read_bus(TimePoint now) {
+void Bridge::Impl::read_bus(TimePoint now, TimePoint sim) {
   if (!bus) return;
   if (!can_started) {
     if (auto ok = bus->start(now); ok) can_started = true;
   }
   can::BusUpdate u = bus->step(now);
   for (const auto& t : u.traces) {
-    trace = bridge::TraceSample{static_cast<double>(t.concentration_ppb), t.confidence_pct / 100.0, t.fault(), now};
+    trace = bridge::TraceSample{static_cast<double>(t.concentration_ppb), t.confidence_pct / 100.0, t.fault(), sim};
   }
   if (!u.gripper.empty()) gripper = phase_of(u.gripper.back());
   for (const auto& c : u.capability_changes) log(fmt::format("payload: {} = {} ({})", c.capability, c.value, c.reason));
@@ -408,7 +411,9 @@ void Bridge::Impl::renew(std::uint64_t above) {
   if (auto ok = link->set_incarnation(r->renewal->to); !ok) log(fmt::format("events: {}", ok.error().message));
 }
 
+// `now` is real time (devices, DDS, the outbox); the roles get the world's time, clock.at(now).
 Result<void> Bridge::Impl::step(TimePoint now) {
+  const TimePoint sim = clock.at(now);
   if (base) {
     base->step(now);
     for (const auto& line : base_link->update(base->state(), base->connection(), base->take_events())) log(line);
@@ -418,7 +423,7 @@ Result<void> Bridge::Impl::step(TimePoint now) {
     }
   }
   reopen_payloads(now);
-  read_bus(now);
+  read_bus(now, sim);
   read_camera(now);
   place_frame(now, false);
   auto u = link->poll(to_ms(now));
@@ -437,7 +442,7 @@ Result<void> Bridge::Impl::step(TimePoint now) {
     for (const auto& [g, h] : u->held) {
       as.push_back({reorg::GoalId{g}, reorg::RoleId{h.role}, reorg::GoalClassId{h.goal_class}, h.params});
     }
-    auto changes = rcc->set_assignments(as, now);
+    auto changes = rcc->set_assignments(as, sim);
     for (const auto& g : changes.started) log(fmt::format("started goal {} ({})", g.value, u->held.at(g.value).role));
     for (const auto& g : changes.stopped) log(fmt::format("stopped goal {}", g.value));
     for (const auto& [g, why] : changes.rejected) log(fmt::format("cannot pursue goal {}: {}", g.value, why));
@@ -445,7 +450,10 @@ Result<void> Bridge::Impl::step(TimePoint now) {
   }
   bridge::Perception p;
   p.pose = world_pose();
-  if (base) p.ranges = BaseLink::sensing(base->state(), now, config.navigation.avoid.sonar_max_age_s);
+  // The sonar's age limit is the world's seconds; the readings are stamped in real time.
+  if (base) {
+    p.ranges = BaseLink::sensing(base->state(), now, clock.real_seconds(config.navigation.avoid.sonar_max_age_s));
+  }
   p.detections = detections;
   p.camera_frame = camera_frame;
   p.frame_pose = frame_pose;
@@ -456,7 +464,7 @@ Result<void> Bridge::Impl::step(TimePoint now) {
   for (const auto& [id, o] : u->objects) {
     p.known_objects.push_back({id, Eigen::Vector2d{o.position.x, o.position.y}});
   }
-  const bridge::TickOutput out = rcc->tick(now, p);
+  const bridge::TickOutput out = rcc->tick(sim, p);
   for (const auto& [goal, line] : out.log) log(fmt::format("goal {}: {}", goal.value, line));
   if (auto ok = act(out, now); !ok) return ok;
 
@@ -503,6 +511,9 @@ Result<std::unique_ptr<Bridge>> Bridge::create(BridgeOptions options) {
   if (!o.agent_id.empty()) impl->config.id = reorg::AgentId{o.agent_id};
   const std::string id = impl->config.id.value();
   impl->start = {o.start_x, o.start_y, o.start_theta};
+  auto clock = bridge::ScaledClock::make(o.time_scale, bridge::Clock::now());
+  if (!clock) return fail(clock.error().code, "{} (--time-scale)", clock.error().message);
+  impl->clock = *clock;
   if (o.map) {
     auto& nav = impl->config.navigation;
     if (*o.map == "none") {
@@ -556,6 +567,10 @@ Result<std::unique_ptr<Bridge>> Bridge::create(BridgeOptions options) {
                         impl->camera_source ? "yes" : "no", state_file, impl->outbox->incarnation(),
                         impl->outbox->next_seq()));
   const auto& nav = impl->config.navigation;
+  if (impl->clock.scale() != 1.0) {
+    impl->log(fmt::format("time scale {:g}: the roles' rates and timers in simulated time ({:g} s per real second)",
+                          impl->clock.scale(), impl->clock.scale()));
+  }
   if (nav.map) {
     impl->log(fmt::format("map {} ({}): {} obstacles on the map, {} not; footprint inflated by {:.2f} m", nav.map->name,
                           nav.map_file, nav.map->obstacles.size(), nav.map->unknown_obstacles, nav.inflation()));

@@ -25,6 +25,17 @@
 // capability is then 0). Command-line values override the robot config's devices. A CAN bus or
 // camera that cannot be opened is retried every 2 s (logged once); the base driver reconnects
 // by itself.
+// Time: with time_scale S (the world runs S times faster than real time, cadre-sim --time-scale S)
+// the roles get simulated time (bridge::ScaledClock): the RCC's role periods (rate_hz), the
+// navigation's recovery timers (stall, blocked, no progress, back-off, replan period, sensed-point
+// decay), the roles' timeouts (approach, sampling, gripper, team wait), the trace readings' ages and
+// the sonar readings' maximum age all hold in the world's seconds. Real time: the loop period
+// (tick_ms: one tick is S x tick_ms simulated; keep that below the fastest role's period), DDS
+// (liveliness lease, polling), the outbox's resends, the ARCOS link (keep-alive, handshake,
+// reconnect), the CAN nodes' heartbeats, the device reopen period, the frame-to-pose wait and the
+// camera health's freshness (a device liveness watch like the link's keep-alive: the simulator
+// lowers its camera rate to keep within its frame budget, sim11 1.85 Hz simulated at 3x, which in
+// simulated time would look stale between frames).
 // State: the outbox (incarnation, sequence numbers, unacknowledged events; cadre/bridge/outbox.hpp)
 // is the file state_file, else the robot config's state_file (unless agent_id overrides the
 // config's id: that file is the config's robot's), else "<id>.outbox.json", each taken under
@@ -63,7 +74,10 @@ struct BridgeOptions {
   std::string state_file;             // outbox state; default: see above (relative: under state_dir)
   std::uint32_t domain_id = 0;
   std::int64_t lease_ms = 500;
-  std::int64_t tick_ms = 20;
+  std::int64_t tick_ms = 20;          // the loop period, real time
+  // Simulated seconds per real second (cadre-sim --time-scale; 1: a real robot). The roles and their
+  // navigation run in the world's time (see "Time" above); create() refuses a scale that is not > 0.
+  double time_scale = 1.0;
   std::function<void(const std::string&)> log;  // one line; default stderr
 };
 
