@@ -1,6 +1,9 @@
 // robot_bridge/core geometry: coverage path (covers, stays inside), equal-area division, pure pursuit.
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <tuple>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -28,8 +31,8 @@ Polygon hexagon() {
 // A U with a deep notch, clockwise: sweep lines meet it in two pieces.
 Polygon u_shape() { return {{0, 0}, {0, 10}, {3, 10}, {3, 3}, {7, 3}, {7, 10}, {10, 10}, {10, 0}}; }
 
-void expect_covers_and_inside(const Polygon& poly, double sweep) {
-  const Path path = coverage_path(poly, sweep);
+void expect_covers_and_inside(const Polygon& poly, double sweep, const CoverageOptions& options = {}) {
+  const Path path = coverage_path(poly, sweep, options);
   ASSERT_GE(path.size(), 2u);
   double xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9;
   for (const auto& q : poly) {
@@ -75,6 +78,45 @@ TEST(CoveragePath, SweepLinesAreAtMostTheSweepWidthApart) {
     }
   }
   EXPECT_EQ(runs, 5);
+}
+
+// The patrollers' options (lines along the longer side, no boundary walk where the lines cover):
+// the same two guarantees on every shape, and the tall and rotated ones.
+constexpr CoverageOptions kPatrol{.along_longer_side = true, .boundary_first = false};
+Polygon tall_strip() { return {{10, 0}, {13.333, 0}, {13.333, 30}, {10, 30}}; }   // sim11's strips
+
+TEST(CoveragePath, PatrolOptionsKeepTheGuaranteesOnEveryShape) {
+  for (const auto& [name, poly, sweep] : std::vector<std::tuple<std::string, Polygon, double>>{
+           {"rectangle", rectangle(), 2.0}, {"triangle", triangle(), 1.5}, {"hexagon", hexagon(), 2.5},
+           {"L", l_shape(), 2.0}, {"U", u_shape(), 1.0}, {"wide sweep", rectangle(), 30.0},
+           {"tall strip", tall_strip(), 2.0}, {"thin strip", Polygon{{0, 0}, {1.9, 0}, {1.9, 20}, {0, 20}}, 2.0}}) {
+    SCOPED_TRACE(name);
+    expect_covers_and_inside(poly, sweep, kPatrol);
+  }
+}
+
+// sim11's 3.33 x 30 m strips: two lines along y, no boundary walk, one turn (the default path
+// walks 67 m of boundary, then 15 short lines across: 2.2 times as long, 15 turns).
+TEST(CoveragePath, ATallStripIsSweptAlongItsLengthWithoutTheBoundaryWalk) {
+  const Path path = coverage_path(tall_strip(), 2.0, kPatrol);
+  int long_runs = 0;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    const auto d = path[i + 1] - path[i];
+    if (std::abs(d.x()) < 1e-9 && std::abs(d.y()) > 29.0) ++long_runs;
+  }
+  EXPECT_EQ(long_runs, 2);
+  EXPECT_LT(path_length(path), 64.0);
+  EXPECT_GT(path_length(coverage_path(tall_strip(), 2.0)), 2.0 * path_length(path));
+  // It starts at a line's end, on the strip's short side, not at the polygon's first vertex.
+  EXPECT_TRUE(std::abs(path.front().y()) < 1e-9 || std::abs(path.front().y() - 30.0) < 1e-9) << path.front().y();
+  EXPECT_GT(path.front().x(), 10.5);
+}
+
+TEST(CoveragePath, ATriangleKeepsItsBoundaryWalkWhereTheLinesLeaveCornersOut) {
+  // The lines alone leave the corners farther than half a sweep away: the walk stays (the path
+  // starts at the first vertex, as the default one does).
+  const Path path = coverage_path(triangle(), 1.5, kPatrol);
+  EXPECT_EQ(path.front(), triangle().front());
 }
 
 TEST(CoveragePath, DegeneratePolygonGivesNoPath) {

@@ -129,6 +129,32 @@ TEST(Patroller, StaysInItsAreaDuringAPass) {
   EXPECT_LT(worst, 0.4) << "the robot may round corners a little, not leave the area";
 }
 
+// sim11's strips are 3.3 x 30 m: two lines along the strip, not fifteen across it after a walk
+// round its boundary; and a goal taken over mid-patrol starts at the route's nearer end.
+TEST(Patroller, ATallStripIsPatrolledAlongItsLengthFromItsNearerEnd) {
+  const Polygon strip{{10, 0}, {13.333, 0}, {13.333, 30}, {10, 30}};
+  for (const Eigen::Vector2d& start : {Eigen::Vector2d{11.0, 0.5}, Eigen::Vector2d{12.0, 29.5}}) {
+    SCOPED_TRACE(start.y());
+    Patroller p{PatrollerParams{}, "p"};
+    ASSERT_TRUE(p.start(patrol_params(strip), kT0).has_value());
+    Perception per;
+    per.pose = {start.x(), start.y(), 0.0};
+    double driven = 0.0;
+    for (int i = 0; i < 20000; ++i) {
+      Actions a = p.step(kT0 + i * 100ms, per);
+      if (i == 0) {
+        EXPECT_LT((p.path().front() - start).norm(), 2.5) << "the route starts near the robot";
+      }
+      if (a.yield_base) break;
+      const Eigen::Vector2d before = per.pose.head<2>();
+      drive(per.pose, a.velocity, 0.1);
+      driven += (per.pose.head<2>() - before).norm();
+    }
+    EXPECT_EQ(p.passes(), 1);
+    EXPECT_LT(driven, 70.0) << "two 30 m lines and a turn, not 146 m of boundary walk and short lines";
+  }
+}
+
 TEST(Patroller, RejectsAGoalWithoutAnArea) {
   Patroller p{PatrollerParams{}, "p"};
   auto r = p.start(Params{{"area_id", Value{std::string{"A"}}}}, kT0);
@@ -343,6 +369,64 @@ TEST(Defuser, AGripperFaultFailsTheGoal) {
   const DefuseRun run = defuse({3.0, 0.0}, true);
   EXPECT_EQ(run.outcome, Outcome::kFailed);
   EXPECT_NE(run.reason.find("gripper"), std::string::npos);
+}
+
+// Another role of the robot drives the base (RoleControl: owns_base false) and takes the robot
+// right to the object: that is no arrival. sim11, 17 Dec: defuser-1's MachineIdentifier drove it
+// to object-3 while its Defuser goal for the same object, not driving, took that for its own
+// arrival, opened and closed the gripper where it stood and failed the goal ("could not grip").
+TEST(Defuser, DoesNotGripWhileAnotherRoleDrivesTheBase) {
+  DefuserParams params;
+  Defuser d{params, SafeZone{{-4.0, -3.0}, 1.5}};
+  const Eigen::Vector2d obj{3.0, 0.0};
+  ASSERT_TRUE(d.start(object_params("o", obj), kT0).has_value());
+  Perception per;
+  per.pose = {obj.x() - params.grip_distance, 0.0, 0.0};   // already where the gripper reaches it
+  per.gripper = GripperPhase::kClosed;
+  per.owns_base = false;
+  for (int i = 0; i < 200; ++i) {
+    const Actions a = d.step(kT0 + i * 100ms, per);
+    ASSERT_FALSE(a.gripper.has_value()) << "step " << i;
+    ASSERT_TRUE(a.velocity.has_value()) << "it claims the base";
+    EXPECT_EQ(a.velocity->v, 0.0);
+    EXPECT_EQ(a.outcome, Outcome::kRunning);
+  }
+  EXPECT_EQ(d.phase(), Defuser::Phase::kApproach);
+  per.owns_base = true;   // the other role is done: now it drives, arrives and grips
+  std::optional<GripperCommand> first;
+  for (int i = 200; i < 400 && !first; ++i) {
+    const Actions a = d.step(kT0 + i * 100ms, per);
+    first = a.gripper;
+    drive(per.pose, a.velocity, 0.1);
+  }
+  EXPECT_EQ(first, GripperCommand::kOpen);
+  // Losing the base at the object (a faster role took it) sends it back to the approach.
+  per.owns_base = false;
+  (void)d.step(kT0 + 500 * 100ms, per);
+  EXPECT_EQ(d.phase(), Defuser::Phase::kApproach);
+}
+
+TEST(MachineIdentifier, DoesNotSampleWhileAnotherRoleDrivesTheBase) {
+  IdentifierParams params;
+  MachineIdentifier m{params};
+  const Eigen::Vector2d obj{3.0, 0.0};
+  ASSERT_TRUE(m.start(object_params("o", obj), kT0).has_value());
+  Perception per;
+  per.pose = {obj.x() - params.standoff, 0.0, 0.0};
+  per.owns_base = false;
+  for (int i = 0; i < 100; ++i) {
+    const Actions a = m.step(kT0 + i * 100ms, per);
+    ASSERT_FALSE(a.request_trace) << "step " << i;
+  }
+  EXPECT_EQ(m.phase(), MachineIdentifier::Phase::kApproach);
+  per.owns_base = true;
+  bool requested = false;
+  for (int i = 100; i < 300 && !requested; ++i) requested = m.step(kT0 + i * 100ms, per).request_trace;
+  EXPECT_TRUE(requested);
+  EXPECT_EQ(m.phase(), MachineIdentifier::Phase::kSampling);
+  per.owns_base = false;
+  (void)m.step(kT0 + 400 * 100ms, per);
+  EXPECT_EQ(m.phase(), MachineIdentifier::Phase::kApproach);
 }
 
 // --- AreaDivider -------------------------------------------------------------------------

@@ -215,10 +215,13 @@ Polygon clip_x_band(const Polygon& p, double lo, double hi) {
   return clip_half_plane(clip_half_plane(p, Eigen::Vector2d{1.0, 0.0}, hi), Eigen::Vector2d{-1.0, 0.0}, -lo);
 }
 
-Path coverage_path(const Polygon& p, double sweep_width) {
-  CADRE_EXPECTS(sweep_width > 0.0);
+namespace {
+
+// Sweep lines parallel to x: `lines` of them, evenly spaced over the y extent; the path walks the
+// whole boundary first when `boundary_first`, else starts at the first segment. `flip`: the first
+// line is swept towards -x (then every other line towards +x).
+Path sweep_path(const Polygon& p, std::size_t lines, bool boundary_first, bool flip) {
   Path path;
-  if (p.size() < 3 || area(p) < kEps) return path;
   const std::size_t n = p.size();
   double ymin = p.front().y();
   double ymax = ymin;
@@ -226,9 +229,7 @@ Path coverage_path(const Polygon& p, double sweep_width) {
     ymin = std::min(ymin, q.y());
     ymax = std::max(ymax, q.y());
   }
-  const double height = ymax - ymin;
-  const auto lines = static_cast<std::size_t>(std::max(1.0, std::ceil(height / sweep_width - 1e-9)));
-  const double spacing = height / static_cast<double>(lines);
+  const double spacing = (ymax - ymin) / static_cast<double>(lines);
 
   // Sweep segments in boustrophedon order, as (start, end) boundary points.
   std::vector<std::pair<BoundaryPoint, BoundaryPoint>> segments;
@@ -248,23 +249,101 @@ Path coverage_path(const Polygon& p, double sweep_width) {
     });
     std::vector<std::pair<BoundaryPoint, BoundaryPoint>> line;
     for (std::size_t h = 0; h + 1 < hits.size(); h += 2) line.emplace_back(hits[h], hits[h + 1]);
-    if (k % 2 == 1) {
+    if ((k % 2 == 1) != flip) {
       std::reverse(line.begin(), line.end());
-      for (auto& s : line) std::swap(s.first, s.second);
+      for (auto& seg : line) std::swap(seg.first, seg.second);
     }
     segments.insert(segments.end(), line.begin(), line.end());
   }
 
   const Boundary boundary{p};
-  for (const auto& q : p) push_distinct(path, q);
-  push_distinct(path, p.front());
   BoundaryPoint here{0, 0.0, p.front()};
+  if (boundary_first || segments.empty()) {
+    for (const auto& q : p) push_distinct(path, q);
+    push_distinct(path, p.front());
+  } else {
+    here = segments.front().first;
+    push_distinct(path, here.at);
+  }
   for (const auto& [start, end] : segments) {
     Path walk;
     boundary.walk(here, start, walk);
     for (const auto& q : walk) push_distinct(path, q);
     push_distinct(path, end.at);
     here = end;
+  }
+  return path;
+}
+
+// Every point of the polygon within `reach` of the path, checked on samples: the grid's nodes
+// inside the polygon and the boundary, both every `step`, each within reach - step * (sqrt 2 + 1/2)
+// (so that every point between the samples is within reach too; see the header).
+bool covers(const Polygon& p, const Path& path, double reach, double step) {
+  const double need = reach - step * (std::numbers::sqrt2 + 0.5);
+  if (need <= 0.0) return false;
+  double xmin = p.front().x(), xmax = xmin, ymin = p.front().y(), ymax = ymin;
+  for (const auto& q : p) {
+    xmin = std::min(xmin, q.x());
+    xmax = std::max(xmax, q.x());
+    ymin = std::min(ymin, q.y());
+    ymax = std::max(ymax, q.y());
+  }
+  for (double x = xmin; x <= xmax + step; x += step) {
+    for (double y = ymin; y <= ymax + step; y += step) {
+      const Eigen::Vector2d q{x, y};
+      if (contains(p, q) && distance_to_path(path, q) > need) return false;
+    }
+  }
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Eigen::Vector2d a = p[i];
+    const Eigen::Vector2d b = p[(i + 1) % p.size()];
+    const double len = (b - a).norm();
+    const int k = std::max(1, static_cast<int>(std::ceil(len / step)));
+    for (int j = 0; j <= k; ++j) {
+      if (distance_to_path(path, a + (static_cast<double>(j) / k) * (b - a)) > need) return false;
+    }
+  }
+  return true;
+}
+
+Eigen::Vector2d quarter_turn(const Eigen::Vector2d& q) { return {-q.y(), q.x()}; }     // +90 degrees
+Eigen::Vector2d quarter_back(const Eigen::Vector2d& q) { return {q.y(), -q.x()}; }     // -90 degrees
+
+}  // namespace
+
+Path coverage_path(const Polygon& p, double sweep_width) { return coverage_path(p, sweep_width, CoverageOptions{}); }
+
+Path coverage_path(const Polygon& p, double sweep_width, const CoverageOptions& options) {
+  CADRE_EXPECTS(sweep_width > 0.0);
+  if (p.size() < 3 || area(p) < kEps) return {};
+  double xmin = p.front().x(), xmax = xmin, ymin = p.front().y(), ymax = ymin;
+  for (const auto& q : p) {
+    xmin = std::min(xmin, q.x());
+    xmax = std::max(xmax, q.x());
+    ymin = std::min(ymin, q.y());
+    ymax = std::max(ymax, q.y());
+  }
+  // Lines along y (the polygon turned by -90 degrees, swept along x, turned back) when it is taller
+  // than wide: fewer, longer lines, fewer turns.
+  const bool turn = options.along_longer_side && (ymax - ymin) > (xmax - xmin);
+  Polygon q = p;
+  if (turn) {
+    for (auto& v : q) v = quarter_back(v);
+  }
+  const double height = turn ? xmax - xmin : ymax - ymin;
+  const auto lines = static_cast<std::size_t>(std::max(1.0, std::ceil(height / sweep_width - 1e-9)));
+  Path path;
+  bool done = false;
+  if (!options.boundary_first) {
+    // Without the boundary walk, when the lines alone (or with one more) cover it.
+    for (std::size_t l = lines; l <= lines + 1 && !done; ++l) {
+      path = sweep_path(q, l, false, options.first_line_reversed);
+      done = covers(q, path, sweep_width / 2.0, sweep_width / 40.0);
+    }
+  }
+  if (!done) path = sweep_path(q, lines, true, options.first_line_reversed);
+  if (turn) {
+    for (auto& v : path) v = quarter_turn(v);
   }
   return path;
 }

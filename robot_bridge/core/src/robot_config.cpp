@@ -40,9 +40,10 @@ constexpr std::array<std::string_view, 2> kSafeZoneKeys{"center", "radius"};
 constexpr std::array<std::string_view, 4> kBehaviourNames{kPatroller, kMachineIdentifier, kDefuser, kAreaDivider};
 constexpr std::array<std::string_view, 5> kFollowerKeys{"max_speed", "max_turn_rate", "lookahead", "goal_tolerance",
                                                         "turn_in_place"};
-constexpr std::array<std::string_view, 11> kPatrollerKeys{
+constexpr std::array<std::string_view, 13> kPatrollerKeys{
     "sweep_width",  "dedupe_radius", "min_confidence", "max_range",    "only_in_area",   "repeat",
-    "rate_hz",      "confirm_frames", "confirm_hits",  "confirm_gate", "obstacle_margin"};
+    "rate_hz",      "confirm_frames", "confirm_hits",  "confirm_gate", "obstacle_margin", "sweep_along_longer_side",
+    "boundary_walk"};
 constexpr std::array<std::string_view, 8> kIdentifierKeys{"standoff",       "samples",          "defuse_ppb",
                                                           "inert_ppb",      "min_confidence",   "sample_timeout_s",
                                                           "approach_timeout_s", "rate_hz"};
@@ -248,6 +249,8 @@ void read_role(Reader& r, const std::string& name, const Val& v, RobotConfig& cf
               "confirm_hits <= confirm_frames");
     }
     read_flag(r, *m, "repeat", p.repeat);
+    read_flag(r, *m, "sweep_along_longer_side", p.sweep_along_longer_side);
+    read_flag(r, *m, "boundary_walk", p.boundary_walk);
     cfg.patroller = p;
   } else if (name == kMachineIdentifier) {
     m->check_keys(r, joined(kIdentifierKeys, kFollowerKeys));

@@ -93,7 +93,10 @@ Result<void> Patroller::start(const reorg::Params& goal_params, TimePoint /*now*
   if (!area) return std::unexpected(area.error());
   area_id_ = *id;
   area_ = std::move(*area);
-  coverage_ = coverage_path(area_, params_.sweep_width);
+  CoverageOptions cover{.along_longer_side = params_.sweep_along_longer_side, .boundary_first = params_.boundary_walk};
+  coverage_ = coverage_path(area_, params_.sweep_width, cover);
+  cover.first_line_reversed = true;
+  coverage_flipped_ = coverage_path(area_, params_.sweep_width, cover);
   planned_ = false;
   passes_ = 0;
   confirm_.clear();
@@ -149,7 +152,18 @@ Actions Patroller::step(TimePoint now, const Perception& perception) {
     }
   }
   if (!planned_) {
-    nav_.follow(coverage_, perception.pose.head<2>(), now);
+    // The pass starts where the route's start is nearest the robot, among the four boustrophedon
+    // starts (either end of either outer line): a goal handed over mid-patrol, or a robot at its
+    // area's far side, does not first drive across the whole area.
+    const Eigen::Vector2d at = perception.pose.head<2>();
+    Path best = coverage_;
+    for (Path c : {coverage_, coverage_flipped_}) {
+      if (c.empty()) continue;
+      if ((c.back() - at).norm() < (c.front() - at).norm()) std::reverse(c.begin(), c.end());
+      if (best.empty() || (c.front() - at).norm() < (best.front() - at).norm() - 1e-9) best = std::move(c);
+    }
+    coverage_ = std::move(best);
+    nav_.follow(coverage_, at, now);
     planned_ = true;
   }
   NavStep s = nav_.step(now, perception);
@@ -220,8 +234,23 @@ Actions MachineIdentifier::decide(const std::string& why) {
 Actions MachineIdentifier::step(TimePoint now, const Perception& perception) {
   count_base_time(last_step_, now, perception.owns_base, base_time_s_);
   Actions a;
+  if (phase_ == Phase::kSampling && !perception.owns_base) {
+    // Another role took the base (it may drive the robot away): the samples so far do not count.
+    phase_ = Phase::kApproach;
+    planned_ = false;
+    good_ = faults_ = 0;
+    sum_ppb_ = sum_confidence_ = 0.0;
+    a.log.push_back("lost the base while sampling: approaching again");
+  }
   if (phase_ == Phase::kApproach) {
     const Eigen::Vector2d pos = perception.pose.head<2>();
+    if (!perception.owns_base) {
+      // Another role drives: where it takes the robot is no arrival. Claim the base (a velocity
+      // command) and plan from wherever the robot is once this role has it.
+      planned_ = false;
+      a.velocity = VelocityCommand{};
+      return a;
+    }
     if (!planned_) {
       planned_ = true;
       if (auto ok = nav_.go_to(pos, standoff_point(pos, position_, params_.standoff), now); !ok) {
@@ -332,8 +361,19 @@ Actions Defuser::step(TimePoint now, const Perception& perception) {
     return fail("gripper fault");
   }
   Actions a;
+  if ((phase_ == Phase::kOpening || phase_ == Phase::kClosing) && !perception.owns_base) {
+    // Another role took the base before the object was gripped: approach again once it is back.
+    a.log.push_back("lost the base at the object: approaching again");
+    enter(Phase::kApproach, now);
+  }
   switch (phase_) {
     case Phase::kApproach: {
+      if (!perception.owns_base) {
+        // As MachineIdentifier: another role's driving is no arrival; claim the base, wait.
+        planned_ = false;
+        a.velocity = VelocityCommand{};
+        return a;
+      }
       if (!planned_) {
         planned_ = true;
         if (auto ok = nav_.go_to(pos, standoff_point(pos, position_, params_.grip_distance), now); !ok) {

@@ -20,7 +20,15 @@
 // has the boundary between itself and that line, so within half a spacing of the boundary walk.
 // Boundary connectors keep the path inside concave polygons too; for convex ones they are the
 // short side-edge pieces a plain lawnmower would drive anyway.
-// Complexity: O(lines * vertices) for the path.
+// With CoverageOptions{.along_longer_side = true}, the polygon is turned a quarter when it is
+// taller than wide, swept, and the path turned back: lines parallel to its longer side. With
+// .boundary_first = false, the boundary walk is left out when the lines cover the polygon without
+// it: checked with the grid's nodes inside the polygon and the boundary sampled, both every
+// sweep_width / 40, each within sweep_width / 2 - step (sqrt 2 + 1/2) of the path; any point of
+// the polygon is within step (sqrt 2 + 1/2) of such a sample, so the guarantees above still hold
+// exactly (a rectangle swept along a side needs no walk; a triangle's corners do). The path then
+// starts at the first line's start.
+// Complexity: O(lines * vertices) for the path; the check O(area / step^2 * path vertices).
 //
 // divide_vertical cuts with vertical lines found by bisection on the clipped area (60
 // iterations: cuts exact to ~1e-15 of the width). Pieces of a concave polygon may consist of
@@ -67,6 +75,19 @@ using Path = std::vector<Eigen::Vector2d>;  // a polyline
 
 // Preconditions: `p` simple, sweep_width > 0. An empty path for a degenerate polygon.
 [[nodiscard]] Path coverage_path(const Polygon& p, double sweep_width);
+// The same guarantees with choices (coverage_path(p, w) is {true-boundary walk, lines along x}).
+struct CoverageOptions {
+  // Lines parallel to the longer side of the polygon's bounding box (a tall strip: along y), so
+  // that a strip is covered with few long lines instead of many short ones and their turns.
+  bool along_longer_side = false;
+  // Walk the whole boundary first. When false, the walk is left out if the lines alone (or with one
+  // more line) provably cover the polygon (checked on samples: see the header); else it is kept.
+  bool boundary_first = true;
+  // The first line swept the other way (its end is then the path's start): with the path reversed,
+  // the four ways to start a boustrophedon (a start at either end of either outer line).
+  bool first_line_reversed = false;
+};
+[[nodiscard]] Path coverage_path(const Polygon& p, double sweep_width, const CoverageOptions& options);
 
 // `count` >= 1 pieces left to right, each of area(p) / count, that tile `p`.
 [[nodiscard]] std::vector<Polygon> divide_vertical(const Polygon& p, std::size_t count);

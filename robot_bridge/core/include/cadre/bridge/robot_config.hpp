@@ -95,6 +95,10 @@ struct PatrollerParams {
   double confirm_gate = 0.5;         //   ... within this (m) of its track's mean (detection_confirm.hpp)
   double obstacle_margin = 0.5;      // m: detections on or this close to an obstacle of the map are not suspicious
   bool repeat = true;                // patrol again after each pass (PatrolArea is never "achieved")
+  // Coverage (geometry.hpp CoverageOptions): lines along the area's longer side, and the boundary
+  // walk only where the lines leave some of the area uncovered.
+  bool sweep_along_longer_side = true;
+  bool boundary_walk = false;
 };
 
 struct IdentifierParams {

@@ -4,7 +4,9 @@
 //   auto b = make_behaviour(RoleId{"Patroller"}, cfg, ids);   // nullptr: not played here
 //
 // Patroller (PatrolArea{area_id, area}): walks a boustrophedon coverage path over its area
-//   (geometry.hpp) with pure pursuit; for each confident detection of a camera frame it computes
+//   (geometry.hpp; lines along the area's longer side, the boundary walk only where the lines
+//   leave part of it uncovered: PatrollerParams) with pure pursuit, starting each goal at the
+//   boustrophedon start nearest the robot (either end of either outer line); for each confident detection of a camera frame it computes
 //   the object's world position from the pose at the frame's capture (Perception::frame_pose),
 //   camera mount, bearing and range. Left out:
 //   detections on or within obstacle_margin of an obstacle of the known map (the map's things are
@@ -30,6 +32,11 @@
 //   capable patroller of the team (every capability of patroller_requires > 0), or `areas`
 //   strips when set, and raises patrol{area_id: A, B, ..., area} for each, then achieved.
 //
+// The base: MachineIdentifier and Defuser count an arrival, sample and grip only while they drive
+//   the base (Perception::owns_base: a robot with both roles drives for one at a time). While
+//   another role drives they claim the base with a stop command and plan afresh from wherever the
+//   robot is once they have it; losing it while sampling or gripping sends them back to the
+//   approach (the samples so far are dropped; no grip attempt is counted).
 // Driving: every moving role drives through a Navigator (navigator.hpp) with the robot's
 //   NavigationParams: plans on the known map (the patrol's coverage path skips what is inside
 //   obstacles), avoids what the sonar and bumpers sense, recovers when blocked or stalled. A
@@ -84,6 +91,7 @@ class Patroller final : public RoleBehaviour {
   std::string area_id_;
   Polygon area_;
   Path coverage_;
+  Path coverage_flipped_;   // the same area, first line swept the other way (the other starts)
   Navigator nav_;
   bool planned_ = false;
   std::vector<KnownObject> reported_;
