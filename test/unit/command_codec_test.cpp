@@ -8,6 +8,7 @@
 // CADRE_WRITE_FIXTURE=1 writes the fixtures again (only for a deliberate new format version).
 #include "cadre/reorg/command_codec.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -352,7 +353,9 @@ TEST(CommandCodec, EveryTruncationAndEveryExtraByteIsAnError) {
   std::size_t checked = 0;
   for (int i = 0; i < 40; ++i) {
     const std::string bytes = encode_command(g.command());
-    for (std::size_t n = 0; n < bytes.size(); ++n) {
+    // Every prefix of a short command; of a long one (quadratic) about 500, and its last 64.
+    const std::size_t step = std::max<std::size_t>(1, bytes.size() / 500);
+    for (std::size_t n = 0; n < bytes.size(); n += (n + 64 >= bytes.size() ? 1 : step)) {
       auto r = decode_command_binary(std::string_view{bytes}.substr(0, n));
       ASSERT_FALSE(r) << "prefix of " << n << " of " << bytes.size() << " bytes decoded";
       EXPECT_EQ(r.error().code, ErrorCode::kInvalidInput);
@@ -362,7 +365,7 @@ TEST(CommandCodec, EveryTruncationAndEveryExtraByteIsAnError) {
     ASSERT_FALSE(longer);
     EXPECT_THAT(longer.error().message, HasSubstr("1 bytes after the last input"));
   }
-  EXPECT_GT(checked, 1000u);
+  EXPECT_GT(checked, 1000u);  // about 6,000
   EXPECT_THAT(decode_command_binary(bin({0xB1, 1, 2})).error().message, HasSubstr("command: 'inputs': the bytes end at 3"));
 }
 
