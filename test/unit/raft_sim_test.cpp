@@ -143,3 +143,37 @@ TEST(RaftSim, ReplicaRestartedOnAnOldJournalDoesNotTakeOver) {
 
 }  // namespace
 }  // namespace cadre::reorg::sim
+
+namespace cadre::reorg::sim {
+namespace {
+
+// libraft asks CadreIo for a tick every heartbeat period and checks its election timer only on a
+// tick; max_tick_ms (cadre-reorgd: --raft-tick-ms 10) makes the io tick more often, never less.
+class NoTransport final : public raft::Transport {
+ public:
+  Result<void> send(std::uint64_t, std::string) override { return {}; }
+};
+
+int ticks_in(unsigned asked_ms, unsigned max_tick_ms, std::int64_t span_ms) {
+  raft::MemoryRaftStore store;
+  NoTransport transport;
+  std::int64_t now = 0;
+  raft::CadreIo io{store, transport, [&now] { return now; }, 1};
+  io.max_tick_ms = max_tick_ms;
+  static int ticks = 0;
+  ticks = 0;
+  raft_io* rio = io.io();
+  EXPECT_EQ(rio->start(rio, asked_ms, [](raft_io*) { ++ticks; }, [](raft_io*, raft_message*) {}), 0);
+  for (; now <= span_ms; ++now) static_cast<void>(io.run_pending());
+  rio->close(rio, nullptr);
+  return ticks;
+}
+
+TEST(CadreIoTick, TicksEveryHeartbeatUnlessAShorterTickIsAsked) {
+  EXPECT_EQ(ticks_in(50, 0, 500), 10);   // libraft's own period
+  EXPECT_EQ(ticks_in(50, 10, 500), 50);  // cadre-reorgd's
+  EXPECT_EQ(ticks_in(50, 80, 500), 10);  // never less often than libraft asks
+}
+
+}  // namespace
+}  // namespace cadre::reorg::sim

@@ -498,6 +498,51 @@ TEST_F(SqliteRaftStoreTest, ReopenedStoreLoadsWhatWasWritten) {
   EXPECT_EQ(after.voted_for, 2U);
 }
 
+// The raft log peaks while snapshots lag behind a burst; afterwards the file gives the freed
+// pages back (auto_vacuum=INCREMENTAL, up to kReclaimPages per snapshot) instead of keeping the
+// peak for ever. Without the reclaim the file stays at its peak (free pages only reused).
+TEST_F(SqliteRaftStoreTest, AfterABurstTheFileShrinksBackToItsLiveData) {
+  const auto file_bytes = [&] {
+    std::error_code ec;
+    return std::filesystem::file_size(db(), ec);  // the store is closed: WAL checkpointed and gone
+  };
+  const std::string kilobyte(1024, 'x');
+  std::uint64_t last = 1;
+  {
+    auto s = open_ok(db());
+    ASSERT_NE(s, nullptr);
+    ASSERT_TRUE(s->bootstrap(kConf));
+    std::vector<StoredEntry> burst;
+    for (int i = 0; i < 6000; ++i) burst.push_back(command(1, kilobyte));  // about 6.5 MiB
+    ASSERT_TRUE(s->append(2, burst));
+    last = 1 + burst.size();
+  }
+  const auto peak = file_bytes();
+  ASSERT_GT(peak, 6u << 20);
+  {
+    raw_exec(db(), "SELECT 1");  // readable by another connection
+    auto s = open_ok(db());
+    ASSERT_NE(s, nullptr);
+    // Steady traffic after the burst: small batches, a snapshot after each (as libraft's
+    // threshold does), each deleting what it covers.
+    for (int round = 0; round < 8; ++round) {
+      ASSERT_TRUE(s->append(last + 1, std::vector{command(1, kilobyte), command(1, kilobyte)}));
+      last += 2;
+      ASSERT_TRUE(s->put_snapshot(snapshot_at(last, 1), 0));
+    }
+  }
+  const auto after = file_bytes();
+  EXPECT_LT(after, peak / 4) << "peak " << peak << " bytes, after the snapshots " << after;
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open(db().c_str(), &h), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(h, "PRAGMA auto_vacuum", -1, &st, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(st, 0), 2);  // INCREMENTAL
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+}
+
 TEST_F(SqliteRaftStoreTest, WhatAChildAppendedSurvivesItsExitWithoutClosing) {
   const pid_t child = ::fork();
   ASSERT_GE(child, 0);

@@ -34,7 +34,7 @@ std::vector<std::string> split(const std::string& list) {
 int main(int argc, char** argv) {
   std::string org_path, team_path, replica_id, journal, replicas = "r1,r2,r3";
   std::int64_t lease_ms = 500;
-  unsigned election_ms = 300, heartbeat_ms = 50;
+  unsigned election_ms = 300, heartbeat_ms = 50, raft_tick_ms = 10;
   std::uint32_t domain = 0;
   std::size_t final_goals = 4096;
   std::uint64_t archived_goals = 100'000;
@@ -67,6 +67,9 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::Range(20u, 60000u));
   app.add_option("--heartbeat-ms", heartbeat_ms, "Raft heartbeat period of the leader (at most T/2)")
       ->capture_default_str()->check(CLI::Range(5u, 30000u));
+  app.add_option("--raft-tick-ms", raft_tick_ms,
+                 "how often libraft's timers are checked (0: once per heartbeat); a follower elects at most this late")
+      ->capture_default_str()->check(CLI::Range(0u, 1000u));
   app.add_option("--keep-final-goals", final_goals,
                  "final goal instances (achieved, failed, ...) kept in the live state; older ones go to the archive")
       ->capture_default_str();
@@ -126,6 +129,7 @@ int main(int argc, char** argv) {
   config.lease_ms = lease_ms;
   config.election_timeout_ms = election_ms;
   config.heartbeat_ms = heartbeat_ms;
+  config.raft_tick_ms = raft_tick_ms;
   config.journal_path = journal;
   config.domain_id = domain;
   config.retention.final_goals = final_goals;

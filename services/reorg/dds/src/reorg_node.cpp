@@ -245,6 +245,7 @@ Result<void> ReorgNode::Impl::start_raft() {
   }
   rc.consensus.election_timeout_ms = config.election_timeout_ms;
   rc.consensus.heartbeat_timeout_ms = config.heartbeat_ms;
+  rc.consensus.tick_ms = config.raft_tick_ms;
   rc.consensus.seed = raft::server_id(config.replica_id) ^ static_cast<std::uint64_t>(steady_ms());
   rc.max_inputs_per_command = config.max_inputs_per_command;
   rc.max_in_flight = config.max_in_flight;

@@ -228,6 +228,13 @@ Result<void> SqliteRaftStore::prepare_schema() {
     return fail(ErrorCode::kInvalidInput, "{}: the file is not a cadre journal (it has the tables {})", who_, names);
   }
 
+  // A new journal gives the pages it frees back to the file system (reclaim_free_pages below):
+  // the raft log peaks while snapshots lag behind a burst and the archive is trimmed, and without
+  // this the file would keep its largest size for ever. It must be set before the first table;
+  // a journal created without it keeps its free pages for reuse (VACUUM converts it offline).
+  if (is_new) {
+    if (auto ok = exec("PRAGMA auto_vacuum=INCREMENTAL"); !ok) return ok;
+  }
   {
     // journal_mode answers with the mode it is in: anything but "wal" means it could not switch.
     Statement wal{db_, "PRAGMA journal_mode=WAL", who_};
@@ -238,6 +245,9 @@ Result<void> SqliteRaftStore::prepare_schema() {
     if (mode != "wal") return fail(ErrorCode::kIo, "{}: cannot switch to WAL mode (the journal mode is '{}')", who_, mode);
   }
   if (auto ok = exec("PRAGMA synchronous=FULL"); !ok) return ok;
+  // After a checkpoint has copied the WAL back, the next write truncates the WAL file to this
+  // size instead of keeping the largest it reached under a burst.
+  if (auto ok = exec(fmt::format("PRAGMA journal_size_limit = {}", kWalSizeLimitBytes).c_str()); !ok) return ok;
   if (!is_new) return {};
 
   Transaction tx{db_, who_};
@@ -417,7 +427,16 @@ Result<void> SqliteRaftStore::put_snapshot(const StoredSnapshot& s, std::uint64_
     if (auto ok = bind_u64(db_, del.get(), 1, s.index - trailing, who_); !ok) return ok;
     if (auto ok = check(db_, sqlite3_step(del.get()), "delete entries the snapshot covers", who_); !ok) return ok;
   }
-  return tx.commit();
+  if (auto ok = tx.commit(); !ok) return ok;
+  reclaim_free_pages();
+  return {};
+}
+
+void SqliteRaftStore::reclaim_free_pages() {
+  // Best effort and bounded (kReclaimPages per call, after each snapshot and archive trim): the
+  // snapshot or trim is already durable, and a journal that keeps free pages is only larger.
+  // A no-op on a journal without auto_vacuum=INCREMENTAL.
+  static_cast<void>(exec(fmt::format("PRAGMA incremental_vacuum({})", kReclaimPages).c_str()));
 }
 
 Result<std::optional<StoredSnapshot>> SqliteRaftStore::get_snapshot() { return read_snapshot(db_, who_); }
@@ -462,7 +481,14 @@ Result<void> SqliteRaftStore::archive_goals(const std::vector<std::pair<std::uin
     }
   }
   auto ok = tx.commit();
-  if (!ok) archive_rows_.reset();
+  if (!ok) {
+    archive_rows_.reset();
+    return ok;
+  }
+  if (trimmed_archive_) {
+    trimmed_archive_ = false;
+    reclaim_free_pages();
+  }
   return ok;
 }
 
@@ -488,6 +514,7 @@ Result<void> SqliteRaftStore::trim_archive(std::uint64_t inserted) {
   if (auto ok = bind_u64(db_, trim.get(), 1, excess, who_); !ok) return ok;
   if (auto ok = check(db_, sqlite3_step(trim.get()), "trim the goal archive", who_); !ok) return ok;
   *archive_rows_ -= static_cast<std::uint64_t>(sqlite3_changes(db_));
+  trimmed_archive_ = true;
   return {};
 }
 

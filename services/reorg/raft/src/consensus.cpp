@@ -156,6 +156,7 @@ Result<void> Consensus::start() {
     return std::unexpected(raft_error(rv, "raft_init", raft_.get()));
   }
   raft_->data = this;
+  io_.max_tick_ms = config_.tick_ms;
   raft_set_election_timeout(raft_.get(), config_.election_timeout_ms);
   raft_set_heartbeat_timeout(raft_.get(), config_.heartbeat_timeout_ms);
   raft_set_install_snapshot_timeout(raft_.get(), config_.install_snapshot_timeout_ms);

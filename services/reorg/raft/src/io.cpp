@@ -144,7 +144,7 @@ struct CadreIo::Impl {
 
   static int start(raft_io* io, unsigned msecs, raft_io_tick_cb tick, raft_io_recv_cb recv) {
     CadreIo& s = self(io);
-    s.tick_ms_ = msecs;
+    s.tick_ms_ = s.max_tick_ms != 0 && s.max_tick_ms < msecs ? s.max_tick_ms : msecs;
     s.tick_cb_ = tick;
     s.recv_cb_ = recv;
     s.last_tick_ms_ = s.clock_();

@@ -60,6 +60,7 @@ struct NodeConfig {
   std::int64_t lease_ms = 500;           // own liveliness lease and agents' expected lease
   unsigned election_timeout_ms = 300;    // Raft: randomized in [T, 2T]
   unsigned heartbeat_ms = 50;            // Raft: the leader's heartbeat period
+  unsigned raft_tick_ms = 10;            // Raft: libraft's timers are checked this often (0: each heartbeat)
   std::string journal_path{};
   std::uint32_t domain_id = 0;
   Retention retention{};

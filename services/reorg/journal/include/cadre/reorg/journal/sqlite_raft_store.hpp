@@ -80,8 +80,15 @@ class SqliteRaftStore final : public RaftStore {
 
   [[nodiscard]] const std::string& path() const { return path_; }
 
+  // A new journal (auto_vacuum=INCREMENTAL) gives up to this many free pages back to the file
+  // system after each snapshot and archive trim; the WAL file is cut back to kWalSizeLimitBytes
+  // after a checkpoint. So the file follows the live data instead of its largest size.
+  static constexpr int kReclaimPages = 512;
+  static constexpr std::int64_t kWalSizeLimitBytes = 4 << 20;
+
  private:
   Result<void> trim_archive(std::uint64_t inserted);
+  void reclaim_free_pages();
   SqliteRaftStore(sqlite3* db, std::string path);
   Result<void> prepare_schema();
   Result<void> exec(const char* sql);
@@ -89,6 +96,7 @@ class SqliteRaftStore final : public RaftStore {
   std::string path_;
   std::uint64_t archive_keep_ = 0;
   std::optional<std::uint64_t> archive_rows_;  // counted once, then kept up to date; unknown after a failure
+  bool trimmed_archive_ = false;               // the last archive_goals trimmed: reclaim after its commit
   std::string who_;  // "raft store '<path>'", the prefix of every message
 };
 

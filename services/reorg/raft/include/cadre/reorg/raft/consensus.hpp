@@ -63,6 +63,9 @@ struct ConsensusConfig {
                                     // (wait for a leader to add this server and send it the log)
   unsigned election_timeout_ms = 300;  // libraft randomizes each timeout in [T, 2T]
   unsigned heartbeat_timeout_ms = 50;
+  // Tick libraft at least this often (ms; 0: every heartbeat, libraft's own choice). cadre-reorgd
+  // uses 10: a follower then starts its election within 10 ms of its timeout, not 50.
+  unsigned tick_ms = 0;
   // A leader that sent a snapshot and heard no result in this long sends it again. libraft's
   // default, 30 s, is what a follower that crashed during an install waits before it catches up.
   unsigned install_snapshot_timeout_ms = 3000;

@@ -87,6 +87,10 @@ class CadreIo {
   // write, or a snapshot install) report exactly what was written and are left alone.
   // Off only to show the bug in a test.
   bool clamp_heartbeat_match = true;
+  // libraft asks for a tick every heartbeat period and checks its election timer only then, so a
+  // follower notices a dead leader up to a heartbeat late. Nonzero: tick at least this often
+  // (ms). Extra ticks are harmless: libraft compares time() with its timers on each one.
+  unsigned max_tick_ms = 0;
 
   struct Impl;  // the C callbacks' side (io.cpp)
 
