@@ -148,11 +148,12 @@ TEST(MissionSystemTest, TheLabTeamDisposesEveryIedThroughTheFaults) {
 }
 
 // Disabled until sim11's mission completes (robot_bridge/app/README.md, "The mission in
-// simulation"): at 3x on two cores its nine patrollers zigzag (the bridges' 10 Hz control and
-// sonar avoidance among close neighbours), patroller-1 circles north of the pallet for minutes, the
-// first object is reported after 245 s real, and the bridges' recovery timers (real time: stuck
-// after 8 s) leave a robot held by another for 22 s simulated. Run it with
-// --gtest_also_run_disabled_tests.
+// simulation"). With the bridges' timing rules in simulated time (--time-scale), coverage along the
+// strips and the base and teammate fixes of 17 Dec, the patrollers find all six objects within
+// 35-90 s real with one IdentifyObject goal each and nobody is blocked for more than 4 s simulated,
+// but in 4 runs at 3x (load 2-24) at most 1 of 3 IEDs was disposed within 300 s: a DefuseIED goal
+// that fails (a missed grip after the CAN heartbeats flapped under load and the goal moved off and
+// back) is final and ends the mission. Run it with --gtest_also_run_disabled_tests.
 TEST(MissionSystemTest, DISABLED_TheFigure7TeamDisposesEveryIedThroughTheFaults) {
   const MissionRun r = run_mission("sim11", 300);
   print_numbers(r);

@@ -62,13 +62,14 @@ struct PatrolRun {
 };
 
 PatrolRun patrol(const Polygon& area, const std::vector<Eigen::Vector2d>& objects, std::vector<KnownObject> known,
-                 int max_steps = 6000) {
+                 std::vector<TeamMember> team = {}, int max_steps = 6000) {
   PatrollerParams params;
   Patroller p{params, "patroller-1.1"};
   EXPECT_TRUE(p.start(patrol_params(area), kT0).has_value());
   Perception per;
   per.camera_mount = {0.2, 0.0, 0.0};
   per.known_objects = std::move(known);
+  per.team = std::move(team);
   PatrolRun run;
   for (int i = 0; i < max_steps && run.yields == 0; ++i) {
     per.detections = see(per.pose, per.camera_mount, objects);
@@ -105,6 +106,17 @@ TEST(Patroller, RaisesIdentifyOncePerObjectWithItsWorldPosition) {
 TEST(Patroller, AnObjectSomeoneReportedIsNotReportedAgain) {
   const PatrolRun run = patrol(kArea, {{6.0, 3.0}}, {KnownObject{"other-1", {6.3, 3.1}}});
   EXPECT_TRUE(run.identify.empty());
+}
+
+// What the camera sees next to a teammate (the IED a defuser carries past, or the robot) is not a
+// new object; the same object with the teammate elsewhere is.
+TEST(Patroller, WhatATeammateCarriesIsNotReported) {
+  TeamMember defuser{reorg::AgentId{"defuser-1"}, {}, Eigen::Vector2d{6.3, 3.2}};
+  const PatrolRun carried = patrol(kArea, {{6.0, 3.0}}, {}, {defuser});
+  EXPECT_TRUE(carried.identify.empty());
+  defuser.position = Eigen::Vector2d{20.0, 20.0};
+  const PatrolRun elsewhere = patrol(kArea, {{6.0, 3.0}}, {}, {defuser});
+  EXPECT_EQ(elsewhere.identify.size(), 1u);
 }
 
 TEST(Patroller, ObjectsOutsideItsAreaAreLeftToTheirPatroller) {
@@ -432,7 +444,7 @@ TEST(MachineIdentifier, DoesNotSampleWhileAnotherRoleDrivesTheBase) {
 // --- AreaDivider -------------------------------------------------------------------------
 
 TeamMember member(const std::string& id, bool camera) {
-  TeamMember m{reorg::AgentId{id}, {}};
+  TeamMember m{reorg::AgentId{id}, {}, std::nullopt};
   m.possesses[reorg::CapabilityId{"Communication"}] = 1.0;
   m.possesses[reorg::CapabilityId{"Movement"}] = 1.0;
   if (camera) m.possesses[reorg::CapabilityId{"SuspiciousObjectDetection"}] = 0.8;

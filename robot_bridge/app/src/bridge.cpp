@@ -460,7 +460,11 @@ Result<void> Bridge::Impl::step(TimePoint now) {
   if (config.devices.camera) p.camera_mount = config.devices.camera->mount;
   p.trace = trace;
   p.gripper = gripper;
-  for (const auto& [id, m] : u->team) p.team.push_back({m.agent.id, m.agent.possesses});
+  for (const auto& [id, m] : u->team) {
+    std::optional<Eigen::Vector2d> at;   // where the others are (not itself: its camera does not see it)
+    if (m.agent.id != config.id) at = Eigen::Vector2d{m.pose.x, m.pose.y};
+    p.team.push_back({m.agent.id, m.agent.possesses, at});
+  }
   for (const auto& [id, o] : u->objects) {
     p.known_objects.push_back({id, Eigen::Vector2d{o.position.x, o.position.y}});
   }

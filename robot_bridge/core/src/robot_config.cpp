@@ -40,10 +40,10 @@ constexpr std::array<std::string_view, 2> kSafeZoneKeys{"center", "radius"};
 constexpr std::array<std::string_view, 4> kBehaviourNames{kPatroller, kMachineIdentifier, kDefuser, kAreaDivider};
 constexpr std::array<std::string_view, 5> kFollowerKeys{"max_speed", "max_turn_rate", "lookahead", "goal_tolerance",
                                                         "turn_in_place"};
-constexpr std::array<std::string_view, 13> kPatrollerKeys{
+constexpr std::array<std::string_view, 14> kPatrollerKeys{
     "sweep_width",  "dedupe_radius", "min_confidence", "max_range",    "only_in_area",   "repeat",
     "rate_hz",      "confirm_frames", "confirm_hits",  "confirm_gate", "obstacle_margin", "sweep_along_longer_side",
-    "boundary_walk"};
+    "boundary_walk", "teammate_margin"};
 constexpr std::array<std::string_view, 8> kIdentifierKeys{"standoff",       "samples",          "defuse_ppb",
                                                           "inert_ppb",      "min_confidence",   "sample_timeout_s",
                                                           "approach_timeout_s", "rate_hz"};
@@ -243,6 +243,7 @@ void read_role(Reader& r, const std::string& name, const Val& v, RobotConfig& cf
     read_count(r, *m, "confirm_hits", p.confirm_hits, 1, 100);
     read_number(r, *m, "confirm_gate", p.confirm_gate, 0.0, 100.0, true);
     read_number(r, *m, "obstacle_margin", p.obstacle_margin, 0.0, 100.0, true);
+    read_number(r, *m, "teammate_margin", p.teammate_margin, 0.0, 100.0, true);
     if (p.confirm_hits > p.confirm_frames) {
       r.error(v.mark, fmt::format("'confirm_hits' of {} is {}, more than its confirm_frames ({})", m->what(),
                                   p.confirm_hits, p.confirm_frames),

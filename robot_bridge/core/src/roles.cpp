@@ -130,6 +130,13 @@ Actions Patroller::step(TimePoint now, const Perception& perception) {
     return std::any_of(reported_.begin(), reported_.end(), near) ||
            std::any_of(perception.known_objects.begin(), perception.known_objects.end(), near);
   };
+  // A teammate in view, or the IED a defuser carries past: not a new object (sim11, 17 Dec: a
+  // patroller reported defuser-1's load six times on its way to the safe zone).
+  auto near_teammate = [&](const Eigen::Vector2d& at) {
+    return std::any_of(perception.team.begin(), perception.team.end(), [&](const TeamMember& m) {
+      return m.position && (*m.position - at).norm() <= params_.teammate_margin;
+    });
+  };
   if (new_frame) {
     const Eigen::Vector3d& seen_from = perception.frame_pose ? *perception.frame_pose : perception.pose;
     std::vector<Eigen::Vector2d> candidates;
@@ -137,7 +144,7 @@ Actions Patroller::step(TimePoint now, const Perception& perception) {
       if (d.confidence < params_.min_confidence || d.range_m > params_.max_range || d.range_m < 0.0) continue;
       const Eigen::Vector2d at = detection_position(seen_from, perception.camera_mount, d);
       if (params_.only_in_area && !contains(area_, at)) continue;
-      if (on_map_obstacle(at, a) || known(at)) continue;
+      if (on_map_obstacle(at, a) || known(at) || near_teammate(at)) continue;
       candidates.push_back(at);
     }
     for (const ConfirmedDetection& c : confirm_.frame(candidates)) {

@@ -94,6 +94,7 @@ struct PatrollerParams {
   int confirm_hits = 3;              //   last confirm_frames camera frames ...
   double confirm_gate = 0.5;         //   ... within this (m) of its track's mean (detection_confirm.hpp)
   double obstacle_margin = 0.5;      // m: detections on or this close to an obstacle of the map are not suspicious
+  double teammate_margin = 1.0;      // m: detections this close to a teammate (or what it carries) are not objects
   bool repeat = true;                // patrol again after each pass (PatrolArea is never "achieved")
   // Coverage (geometry.hpp CoverageOptions): lines along the area's longer side, and the boundary
   // walk only where the lines leave some of the area uncovered.

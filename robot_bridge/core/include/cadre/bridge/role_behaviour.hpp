@@ -59,6 +59,9 @@ enum class GripperPhase { kUnknown, kIdle, kOpening, kOpen, kClosing, kClosed, k
 struct TeamMember {
   reorg::AgentId id;
   std::map<reorg::CapabilityId, double> possesses;
+  // Where it is (its agent state's pose), when it publishes one: the patrollers do not report a
+  // teammate, or what it carries, as a suspicious object.
+  std::optional<Eigen::Vector2d> position;
 };
 
 // An object some agent has already reported (objects topic), for the patrollers' dedupe.

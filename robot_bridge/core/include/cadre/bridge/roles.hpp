@@ -9,6 +9,7 @@
 //   boustrophedon start nearest the robot (either end of either outer line); for each confident detection of a camera frame it computes
 //   the object's world position from the pose at the frame's capture (Perception::frame_pose),
 //   camera mount, bearing and range. Left out:
+//   detections within teammate_margin of a teammate's position (a robot, or what it carries),
 //   detections on or within obstacle_margin of an obstacle of the known map (the map's things are
 //   not suspicious; logged once per obstacle), within dedupe_radius of an object it or anyone else
 //   already reported (that object), and, with only_in_area, outside its area (left to that
