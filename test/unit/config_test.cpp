@@ -328,6 +328,27 @@ TEST(Organization, TheIedOrganizationNamesItsObjectReports) {
   EXPECT_EQ(org->objects->id_param, "object");
   EXPECT_EQ(org->objects->position_param, "position");
   EXPECT_DOUBLE_EQ(org->objects->gate_m, 3.0);
+  EXPECT_EQ(org->objects->sigma_param, "position_sigma");
+  EXPECT_DOUBLE_EQ(org->policies.reorganization.balance_tolerance, 0.1);
+}
+
+TEST(Organization, TheSigmaParameterAndTheBalanceToleranceAreRead) {
+  EXPECT_EQ(objects_error("objects: {report: identify, id_param: object, position_param: position, sigma_param: s1}\n"),
+            "(parsed without error)");
+  EXPECT_THAT(objects_error("objects: {report: identify, id_param: object, position_param: position, sigma_param: object}\n"),
+              HasSubstr("'sigma_param' of 'objects': parameter 'object' of event 'identify' is not a real"));
+  const auto with_tolerance = [](const std::string& value) {
+    std::string text = ied_text();
+    const auto at = text.find("    stability: true");
+    return at == std::string::npos ? text : text.insert(at, "    balance_tolerance: " + value + "\n");
+  };
+  auto org = parse_organization(with_tolerance("0.25"), "ied.yaml");
+  ASSERT_TRUE(org) << org.error().message;
+  EXPECT_DOUBLE_EQ(org->policies.reorganization.balance_tolerance, 0.25);
+  auto bad = parse_organization(with_tolerance("1.5"), "ied.yaml");
+  ASSERT_FALSE(bad);
+  EXPECT_THAT(bad.error().message,
+              HasSubstr("balance_tolerance is '1.5', which is out of range, expected a real number in [0, 1]"));
 }
 
 TEST(BadOrganization, AnObjectsSectionMustNameAReportEventWithAStringIdAndAPointPosition) {

@@ -43,7 +43,8 @@ constexpr std::array<std::string_view, 2> kConsoleIdentifyKeys{"goal", "answer"}
 constexpr std::array<std::string_view, 4> kConsoleAreaKeys{"monitored", "subareas", "area_param", "name_param"};
 constexpr std::array<std::string_view, 6> kConsoleDivideKeys{"goal",       "event",      "area_param",
                                                              "name_param", "capability", "workers"};
-constexpr std::array<std::string_view, 4> kObjectKeys{"report", "id_param", "position_param", "gate_m"};
+constexpr std::array<std::string_view, 5> kObjectKeys{"report", "id_param", "position_param", "gate_m",
+                                                     "sigma_param"};
 constexpr std::array<std::string_view, 2> kCapabilityKeys{"id", "description"};
 constexpr std::array<std::string_view, 3> kEventKeys{"id", "params", "description"};
 constexpr std::array<std::string_view, 4> kGoalsKeys{"root", "classes", "triggers", "precedes"};
@@ -59,8 +60,8 @@ constexpr std::array<std::string_view, 4> kAssignmentKeys{"max_goals_per_agent",
                                                           "role_restrictions", "pins"};
 constexpr std::array<std::string_view, 4> kRestrictionKeys{"role", "only", "agents", "types"};
 constexpr std::array<std::string_view, 3> kPinKeys{"goal", "match", "agent"};
-constexpr std::array<std::string_view, 4> kReorgKeys{"least_workload", "stability", "on_change",
-                                                     "degrade_threshold"};
+constexpr std::array<std::string_view, 5> kReorgKeys{"least_workload", "stability", "on_change",
+                                                     "degrade_threshold", "balance_tolerance"};
 constexpr std::array<std::string_view, 2> kBehaviouralKeys{"on", "action"};
 constexpr std::array<std::string_view, 6> kParamTypes{"bool", "int", "real", "string", "point", "polygon"};
 constexpr std::array<std::string_view, 2> kDecompositions{"and", "or"};
@@ -456,6 +457,22 @@ class OrganizationReader {
           r_.error(x->mark, fmt::format("gate_m is {}", *d), "a distance in metres above 0 and at most 1e6");
         } else {
           p.gate_m = *d;
+        }
+      }
+    }
+    // sigma_param: the report's optional 1-sigma uncertainty (m). The event need not declare it
+    // (the object table takes it off before the goal model); if it does, it must be a real.
+    if (auto x = m->get("sigma_param")) {
+      if (auto name = detail::read_id(r_, *x, "'sigma_param' of 'objects'")) {
+        p.sigma_param = *name;
+        if (event != nullptr) {
+          for (const ParamSpec& spec : event->params) {
+            if (spec.name == *name && spec.type != ParamType::kReal) {
+              r_.error(x->mark, fmt::format("'sigma_param' of 'objects': parameter '{}' of event '{}' is not a real",
+                                            *name, event->id.value()),
+                       "a real parameter, or a name the event does not declare");
+            }
+          }
         }
       }
     }
@@ -941,6 +958,8 @@ class OrganizationReader {
     }
     if (auto x = m->get("degrade_threshold"))
       p.degrade_threshold = detail::read_unit(r_, *x, "degrade_threshold").value_or(0.0);
+    if (auto x = m->get("balance_tolerance"))
+      p.balance_tolerance = detail::read_unit(r_, *x, "balance_tolerance").value_or(p.balance_tolerance);
   }
 
   void read_behavioural(const Val& v, Organization& org) {
