@@ -100,6 +100,11 @@ TEST(CanPayloadBus, ConfigIsValidated) {
   cfg = default_payload_config();
   cfg.nodes[0].missed_heartbeats = 0;
   EXPECT_FALSE(validate(cfg));
+  cfg = default_payload_config();
+  cfg.nodes[1].lapse_grace = std::chrono::milliseconds{-1};
+  EXPECT_THAT(validate(cfg).error().message, HasSubstr("lapse_grace"));
+  cfg.nodes[1].lapse_grace = std::chrono::milliseconds{60001};
+  EXPECT_FALSE(validate(cfg));
 }
 
 // --- the bus with its emulated nodes ----------------------------------------------------------
@@ -203,6 +208,61 @@ TEST_F(PayloadBusTest, SilencedDetectorLosesItsCapabilityAfterTheTimeoutOnly) {
   EXPECT_EQ(u.capability_changes[0].value, 0.0);
   EXPECT_THAT(u.capability_changes[0].reason, HasSubstr("heartbeat lost"));
   EXPECT_FALSE(bus_.request_sample(now_)) << "commands to a lost node are refused";
+}
+
+// With a grace (cadre-bridge: devices.can.heartbeat_grace_s): a lapse is no loss until it is over.
+PayloadBusConfig graced(std::chrono::milliseconds grace) {
+  auto cfg = default_payload_config();
+  for (auto& n : cfg.nodes) n.lapse_grace = grace;
+  return cfg;
+}
+
+TEST_F(PayloadBusTest, WithAGraceASilencedNodeLosesItsCapabilityAfterTheTimeoutAndTheGraceOnly) {
+  bus_ = PayloadBus::create(*pipe_.host, graced(2000ms)).value();
+  start_and_settle();
+  detector_.set_silent(true);
+  BusUpdate u = run_for(500ms);  // past the 300 ms heartbeat timeout: not alive, only lapsed
+  EXPECT_FALSE(bus_.health(now_)[0].alive);
+  EXPECT_EQ(bus_.capability(kExplosiveDeviceDetection), 1.0) << "a lapse shorter than the grace keeps it";
+  EXPECT_TRUE(u.capability_changes.empty());
+  EXPECT_TRUE(bus_.request_sample(now_)) << "a lapsed node is still commanded";
+  u = run_for(1700ms);  // 2.2 s silent: not yet 300 ms + 2 s
+  EXPECT_EQ(bus_.capability(kExplosiveDeviceDetection), 1.0);
+  u = run_for(200ms);   // 2.4 s: over
+  EXPECT_EQ(bus_.capability(kExplosiveDeviceDetection), 0.0);
+  EXPECT_EQ(bus_.capability(kExplosiveDeviceDisposal), 1.0) << "the gripper still beats";
+  ASSERT_EQ(u.capability_changes.size(), 1u);
+  EXPECT_EQ(u.capability_changes[0].value, 0.0);
+  EXPECT_THAT(u.capability_changes[0].reason, HasSubstr("heartbeat lost"));
+  EXPECT_THAT(u.capability_changes[0].reason, HasSubstr("2000 ms grace"));
+  EXPECT_FALSE(bus_.request_sample(now_)) << "commands to a lost node are refused";
+}
+
+// Under load (sim11, 17 Dec, load average 16) the heartbeats lapsed for a moment every few seconds
+// and each lapse moved the DefuseIED goal away and back. Gaps shorter than the grace are no loss.
+TEST_F(PayloadBusTest, WithAGraceRepeatedHeartbeatGapsDoNotLowerTheCapability) {
+  bus_ = PayloadBus::create(*pipe_.host, graced(2000ms)).value();
+  start_and_settle();
+  std::vector<CapabilityChange> changes;
+  for (int i = 0; i < 4; ++i) {
+    gripper_.set_silent(true);
+    BusUpdate u = run_for(1500ms);  // five times the 300 ms heartbeat timeout
+    changes.insert(changes.end(), u.capability_changes.begin(), u.capability_changes.end());
+    gripper_.set_silent(false);
+    u = run_for(500ms);
+    changes.insert(changes.end(), u.capability_changes.begin(), u.capability_changes.end());
+  }
+  EXPECT_EQ(bus_.capability(kExplosiveDeviceDisposal), 1.0);
+  EXPECT_TRUE(changes.empty()) << changes.size() << " changes, the first: " << changes.front().reason;
+}
+
+TEST_F(PayloadBusTest, WithAGraceAStoppedNodeStillLosesItsCapabilityAtOnce) {
+  bus_ = PayloadBus::create(*pipe_.host, graced(2000ms)).value();
+  start_and_settle();
+  ASSERT_TRUE(bus_.stop(now_));
+  run_for(200ms);
+  EXPECT_EQ(bus_.capability(kExplosiveDeviceDetection), 0.0);
+  EXPECT_EQ(bus_.capability(kExplosiveDeviceDisposal), 0.0);
 }
 
 TEST_F(PayloadBusTest, ReturningHeartbeatRestoresTheCapability) {

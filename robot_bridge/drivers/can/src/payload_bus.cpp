@@ -28,8 +28,9 @@ std::string_view capability_of(PayloadKind kind) {
 
 PayloadBusConfig default_payload_config() {
   return PayloadBusConfig{{
-      {PayloadKind::kTraceDetector, kDefaultTraceDetectorNode, std::chrono::milliseconds{100}, 3},
-      {PayloadKind::kGripper, kDefaultGripperNode, std::chrono::milliseconds{100}, 3},
+      {PayloadKind::kTraceDetector, kDefaultTraceDetectorNode, std::chrono::milliseconds{100}, 3,
+       std::chrono::milliseconds{0}},
+      {PayloadKind::kGripper, kDefaultGripperNode, std::chrono::milliseconds{100}, 3, std::chrono::milliseconds{0}},
   }};
 }
 
@@ -46,6 +47,10 @@ Result<void> validate(const PayloadBusConfig& config) {
     }
     if (n.missed_heartbeats < 1) {
       return fail(ErrorCode::kInvalidInput, "{} node 0x{:02X}: missed_heartbeats must be at least 1", to_string(n.kind),
+                  n.id.value);
+    }
+    if (n.lapse_grace.count() < 0 || n.lapse_grace > std::chrono::minutes{1}) {
+      return fail(ErrorCode::kInvalidInput, "{} node 0x{:02X}: lapse_grace must be in 0..60000 ms", to_string(n.kind),
                   n.id.value);
     }
   }
@@ -98,6 +103,11 @@ PayloadBus::Node* PayloadBus::find(PayloadKind kind) {
 bool PayloadBus::alive(const Node& n, TimePoint now) const {
   if (!n.last_heartbeat) return false;
   return now - *n.last_heartbeat <= n.config.heartbeat_period * n.config.missed_heartbeats;
+}
+
+bool PayloadBus::held(const Node& n, TimePoint now) const {
+  if (!n.last_heartbeat) return false;
+  return now - *n.last_heartbeat <= n.config.heartbeat_period * n.config.missed_heartbeats + n.config.lapse_grace;
 }
 
 void PayloadBus::problem(std::uint64_t& counter, std::string text) {
@@ -203,7 +213,7 @@ BusUpdate PayloadBus::step(TimePoint now) {
     handle(**got, now, update);
   }
   for (auto& n : nodes_) {
-    const bool is_alive = alive(n, now);
+    const bool is_alive = held(n, now);
     const bool operational = n.state == NmtState::kOperational;
     const bool fault = n.fault || n.emcy_fault;
     const double value = is_alive && operational && !fault ? 1.0 : 0.0;
@@ -212,8 +222,8 @@ BusUpdate PayloadBus::step(TimePoint now) {
       if (value == 1.0) {
         reason = "operational, heartbeat present";
       } else if (!is_alive) {
-        reason = fmt::format("heartbeat lost (none for {} periods of {} ms)", n.config.missed_heartbeats,
-                             n.config.heartbeat_period.count());
+        reason = fmt::format("heartbeat lost (none for {} periods of {} ms + {} ms grace)", n.config.missed_heartbeats,
+                             n.config.heartbeat_period.count(), n.config.lapse_grace.count());
       } else if (!operational) {
         reason = fmt::format("node {}", n.state ? to_string(*n.state) : "silent");
       } else {
@@ -231,9 +241,9 @@ BusUpdate PayloadBus::step(TimePoint now) {
 Result<PayloadBus::Node*> PayloadBus::ready(PayloadKind kind, TimePoint now) {
   Node* n = find(kind);
   if (n == nullptr) return fail(ErrorCode::kNotFound, "no {} node is configured on this bus", to_string(kind));
-  if (!alive(*n, now) || n->state != NmtState::kOperational) {
+  if (!held(*n, now) || n->state != NmtState::kOperational) {
     return fail(ErrorCode::kConflict, "{} node 0x{:02X} is not operational ({})", to_string(kind), n->config.id.value,
-                !alive(*n, now) ? std::string_view("no heartbeat") : to_string(*n->state));
+                !held(*n, now) ? std::string_view("no heartbeat") : to_string(*n->state));
   }
   return n;
 }

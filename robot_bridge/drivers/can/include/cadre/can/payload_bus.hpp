@@ -9,9 +9,16 @@
 //   auto seq = bus->request_sample_at(3.5, -1.0, now);   // a TraceReading with this sequence follows
 //   auto seq2 = bus->command_gripper(GripperCommandKind::kClose, 60, now);
 //
-// Health rule: a node's capability is 1 when its last heartbeat is at most
-// missed_heartbeats x heartbeat_period old, that heartbeat said Operational, and the node reports
-// no fault (TPDO fault bits or an EMCY not yet reset); else 0. Trace detector ->
+// Health rule: a node is alive when its last heartbeat is at most missed_heartbeats x
+// heartbeat_period old. Its capability is 1 when that heartbeat said Operational, the node reports
+// no fault (TPDO fault bits or an EMCY not yet reset) and it is alive or only lapsed: silent for
+// at most lapse_grace beyond the heartbeat timeout (a gap under load, when the producer or the
+// bus is starved for a moment, does not move goals away and back); else 0. So a node that is
+// really gone loses its capability missed_heartbeats x heartbeat_period + lapse_grace after its
+// last heartbeat (300 ms with the defaults, no grace; cadre-bridge gives its nodes
+// devices.can.heartbeat_grace_s, 2 s by default: 2.3 s), and one that says Stopped, resets or
+// reports a fault at once. Commands are accepted while a node is alive or lapsed (they may be
+// lost with it). Trace detector ->
 // "ExplosiveDeviceDetection", gripper -> "ExplosiveDeviceDisposal". A boot-up message from a
 // started bus's node is answered with NMT start, so a node that resets comes back by itself.
 // PDOs from a node not known to be Operational are dropped (counted). Malformed frames (wrong
@@ -54,12 +61,14 @@ struct PayloadNodeConfig {
   PayloadKind kind = PayloadKind::kTraceDetector;
   NodeId id = kDefaultTraceDetectorNode;
   std::chrono::milliseconds heartbeat_period{100};  // the node's producer period
-  int missed_heartbeats = 3;                        // lost after this many silent periods
+  int missed_heartbeats = 3;                        // not alive after this many silent periods
+  // How long past that a lapsed Operational node keeps its capability (0: none; at most 60 s).
+  std::chrono::milliseconds lapse_grace{0};
 };
 struct PayloadBusConfig {
   std::vector<PayloadNodeConfig> nodes;  // at most one node of each kind, distinct ids
 };
-// A trace detector at 0x10 and a gripper at 0x11, 100 ms heartbeats, lost after 3 periods.
+// A trace detector at 0x10 and a gripper at 0x11, 100 ms heartbeats, lost after 3 periods (no grace).
 [[nodiscard]] PayloadBusConfig default_payload_config();
 [[nodiscard]] Result<void> validate(const PayloadBusConfig& config);
 
@@ -153,6 +162,8 @@ class PayloadBus {
   [[nodiscard]] Node* find(NodeId id);
   [[nodiscard]] Node* find(PayloadKind kind);
   [[nodiscard]] bool alive(const Node& node, TimePoint now) const;
+  // Alive, or silent for at most lapse_grace beyond the heartbeat timeout.
+  [[nodiscard]] bool held(const Node& node, TimePoint now) const;
   [[nodiscard]] Result<Node*> ready(PayloadKind kind, TimePoint now);
   [[nodiscard]] Result<std::uint8_t> send_trace(TraceCommand command, TimePoint now);
   [[nodiscard]] Result<void> send_nmt_all(NmtCommand command);
