@@ -6,7 +6,7 @@ agent_types: [Defuser, Laptop]
 description: Pioneer P3-AT with a gripper and a trace detector, carries IEDs to the safe zone
 devices:
   base: {tcp: "127.0.0.1:8102"}
-  can: {interface: can0, trace_detector: 16, gripper: 17}
+  can: {interface: can0, trace_detector: 16, gripper: 17, heartbeat_grace_s: 2}   # a 2 s lapse keeps the capability
 software: {AreaDivisionAlgorithm: 1.0}
 roles:
   Defuser:
@@ -15,7 +15,8 @@ roles:
     grip_distance: 0.35
     backoff_distance: 0.5
     gripper_timeout_s: 8
-    grip_attempts: 2
+    grip_attempts: 2                     # closes per approach
+    approaches: 3                        # back off and re-approach after missed closes, then fail
   MachineIdentifier: {rate_hz: 5, max_speed: 0.3}
   AreaDivider: {rate_hz: 1, areas: 0, team_wait_s: 3}
 safe_zone: {center: [18.25, 1.75], radius: 1.0}   # config/worlds/ied-lab.yaml's safe zone

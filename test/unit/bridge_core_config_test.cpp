@@ -51,6 +51,10 @@ TEST(RobotConfig, ShippedRobotsLoadAgainstTheIedOrganization) {
   EXPECT_EQ(d.safe_zone->center, Eigen::Vector2d(18.25, 1.75));  // config/worlds/ied-lab.yaml's safe zone
   EXPECT_EQ(d.safe_zone->radius, 1.0);
   EXPECT_TRUE(d.defuser && d.identifier && d.area_divider);
+  EXPECT_EQ(d.defuser->approaches, 3);
+  EXPECT_EQ(d.defuser->grip_attempts, 2);
+  ASSERT_TRUE(d.devices.can);
+  EXPECT_EQ(d.devices.can->heartbeat_grace_s, 2.0);
   EXPECT_EQ(d.software.at(reorg::CapabilityId{"AreaDivisionAlgorithm"}), 1.0);
 }
 
@@ -102,6 +106,30 @@ TEST(RobotConfig, OutOfRangeAndContradictoryValues) {
   const auto node = error_of("robot: r1\nagent_types: [Identifier]\ndevices:\n  can: {interface: can0, trace_detector: 200}\n");
   EXPECT_NE(node.find("robot.yaml:4:42: error:"), std::string::npos) << node;
   EXPECT_EQ(node.find("no payload node"), std::string::npos) << "one problem, one line: " << node;
+}
+
+// The Defuser's re-approaches and the CAN nodes' heartbeat grace (issue 13): read, defaulted, bounded.
+TEST(RobotConfig, DefuserApproachesAndCanHeartbeatGrace) {
+  const std::string head =
+      "robot: d1\nagent_types: [Defuser]\nsafe_zone: {center: [0, 0], radius: 1}\ndevices:\n  base: {tcp: "
+      "\"127.0.0.1:8101\"}\n";
+  auto r = parse_robot_config(head + "  can: {interface: can0, gripper: 17, heartbeat_grace_s: 0.5}\nroles:\n  Defuser: "
+                                     "{approaches: 5, face_tolerance: 0.1}\n",
+                              "robot.yaml", &ied());
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_EQ(r->defuser->approaches, 5);
+  EXPECT_EQ(r->defuser->face_tolerance, 0.1);
+  EXPECT_EQ(r->devices.can->heartbeat_grace_s, 0.5);
+  auto defaults = parse_robot_config(head + "  can: {interface: can0, gripper: 17}\nroles:\n  Defuser: {}\n",
+                                     "robot.yaml", &ied());
+  ASSERT_TRUE(defaults.has_value()) << defaults.error().message;
+  EXPECT_EQ(defaults->defuser->approaches, 3);
+  EXPECT_EQ(defaults->devices.can->heartbeat_grace_s, 2.0);
+  EXPECT_NE(error_of(head + "  can: {interface: can0, gripper: 17, heartbeat_grace_s: 61}\n").find("heartbeat_grace_s"),
+            std::string::npos);
+  EXPECT_NE(error_of(head + "  can: {interface: can0, gripper: 17}\nroles:\n  Defuser: {approaches: 0}\n")
+                .find("approaches"),
+            std::string::npos);
 }
 
 TEST(RobotConfig, QuotedNumberIsNotANumber) {

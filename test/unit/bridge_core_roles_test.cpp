@@ -1,5 +1,6 @@
 // robot_bridge/core role behaviours against simulated perception: Patroller, MachineIdentifier,
 // Defuser, AreaDivider. Simulated time only.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -416,6 +417,134 @@ TEST(Defuser, DoesNotGripWhileAnotherRoleDrivesTheBase) {
   per.owns_base = false;
   (void)d.step(kT0 + 500 * 100ms, per);
   EXPECT_EQ(d.phase(), Defuser::Phase::kApproach);
+}
+
+// A world where the object may not be where the goal says (the first report's estimate) and
+// the team's table learns where it is once the first approach has missed (a later report).
+struct GripWorld {
+  Eigen::Vector2d goal_at;                  // the goal's position parameter
+  Eigen::Vector2d true_at;                  // where the object is
+  Eigen::Vector3d start{0.0, 0.0, 0.0};
+  double reach = 0.3;                       // the jaws hold it within this of their point
+  std::optional<Eigen::Vector2d> table_after_miss = std::nullopt;   // the objects topic's entry, after a miss
+};
+
+struct GripRun {
+  Outcome outcome = Outcome::kRunning;
+  std::string reason;
+  std::vector<Defuser::Phase> phases;
+  std::vector<std::pair<Defuser::Phase, RaisedEvent>> events;   // with the phase after the step
+  std::vector<Eigen::Vector3d> poses_at_close;                  // the robot's pose at each close
+  std::vector<double> heading_error_at_close;                   // to the true object
+  Eigen::Vector2d object;
+  int approaches = 0;
+  Eigen::Vector2d target;
+};
+
+GripRun grip_run(const DefuserParams& params, const GripWorld& w) {
+  const SafeZone zone{{-4.0, -3.0}, 1.5};
+  Defuser d{params, zone};
+  GripRun run;
+  run.object = w.true_at;
+  EXPECT_TRUE(d.start(object_params("object-7", w.goal_at), kT0).has_value());
+  Perception per;
+  per.pose = w.start;
+  SimGripper g;
+  bool missed = false;
+  const double jaws = 0.45;   // ahead of the robot's centre (cadre-sim's gripper_offset_m)
+  for (int i = 0; i < 40000; ++i) {
+    const TimePoint now = kT0 + i * 100ms;
+    const Eigen::Vector2d ahead{std::cos(per.pose.z()), std::sin(per.pose.z())};
+    g.update(now, (per.pose.head<2>() + jaws * ahead - run.object).norm() < w.reach);
+    per.gripper = g.phase;
+    if (missed && w.table_after_miss) per.known_objects = {KnownObject{"object-7", *w.table_after_miss}};
+    Actions a = d.step(now, per);
+    if (d.phase() == Defuser::Phase::kRetreat) missed = true;
+    if (run.phases.empty() || run.phases.back() != d.phase()) run.phases.push_back(d.phase());
+    for (auto& e : a.events) run.events.emplace_back(d.phase(), e);
+    if (a.gripper == GripperCommand::kClose) {
+      run.poses_at_close.push_back(per.pose);
+      const Eigen::Vector2d to = run.object - per.pose.head<2>();
+      run.heading_error_at_close.push_back(std::abs(wrap_angle(std::atan2(to.y(), to.x()) - per.pose.z())));
+    }
+    if (a.gripper) g.command(*a.gripper, now);
+    drive(per.pose, a.velocity, 0.1);
+    if (g.phase == GripperPhase::kHolding) {
+      run.object = per.pose.head<2>() + jaws * Eigen::Vector2d{std::cos(per.pose.z()), std::sin(per.pose.z())};
+    }
+    if (a.outcome != Outcome::kRunning) {
+      run.outcome = a.outcome;
+      run.reason = a.reason;
+      break;
+    }
+  }
+  run.approaches = d.approaches();
+  run.target = d.target();
+  return run;
+}
+
+// The jaws are ahead of the robot: arriving side-on at the grip point (a path round an obstacle,
+// a re-approach) closed them on nothing twice and failed the goal. It turns to face it first.
+TEST(Defuser, TurnsToFaceTheObjectBeforeClosing) {
+  DefuserParams params;
+  params.approaches = 1;   // no second chance: the first approach must grip
+  const Eigen::Vector2d obj{3.0, 0.0};
+  const GripRun run = grip_run(params, {.goal_at = obj, .true_at = obj, .start = {obj.x() - 0.4, 0.0, std::numbers::pi / 2}});
+  EXPECT_EQ(run.outcome, Outcome::kAchieved) << run.reason;
+  ASSERT_FALSE(run.heading_error_at_close.empty());
+  EXPECT_LE(run.heading_error_at_close.front(), params.face_tolerance + 0.05);
+  EXPECT_EQ(run.poses_at_close.size(), 1u) << "gripped at the first close";
+}
+
+// sim11, 17 Dec: the DefuseIED goal named the first report's position, about 1 m from the IED;
+// two closes there missed and the failed goal ended the mission. After the misses it backs off
+// and drives to where the team's table now has the object.
+TEST(Defuser, AfterMissedGripsReapproachesTheObjectsLatestKnownPosition) {
+  DefuserParams params;
+  const GripRun run = grip_run(params, {.goal_at = {5.0, 2.0}, .true_at = {5.0, 3.0}, .table_after_miss = Eigen::Vector2d{5.0, 3.0}});
+  EXPECT_EQ(run.outcome, Outcome::kAchieved) << run.reason;
+  EXPECT_EQ(run.approaches, 2);
+  EXPECT_NEAR((run.target - Eigen::Vector2d{5.0, 3.0}).norm(), 0.0, 1e-9);
+  EXPECT_EQ(run.poses_at_close.size(), static_cast<std::size_t>(params.grip_attempts) + 1);
+  using P = Defuser::Phase;
+  EXPECT_NE(std::find(run.phases.begin(), run.phases.end(), P::kRetreat), run.phases.end());
+  // Backed off from where it missed before the next approach.
+  EXPECT_LT((run.object - Eigen::Vector2d{-4.0, -3.0}).norm(), 1.5) << "the object ends in the safe zone";
+}
+
+TEST(Defuser, FailsOnlyAfterTheConfiguredNumberOfApproaches) {
+  DefuserParams params;
+  params.approaches = 3;
+  // The object is not where anyone thinks (nothing to grip there), and the table never learns more.
+  const GripRun run = grip_run(params, {.goal_at = {4.0, 1.0}, .true_at = {9.0, 9.0}});
+  EXPECT_EQ(run.outcome, Outcome::kFailed);
+  EXPECT_NE(run.reason.find("6 attempts in 3 approaches"), std::string::npos) << run.reason;
+  EXPECT_EQ(run.approaches, 3);
+  EXPECT_EQ(run.poses_at_close.size(), 6u);
+  // Each approach after a miss starts from a backed-off position: it re-plans, it does not re-close in place.
+  EXPECT_TRUE(run.events.empty()) << "nothing gripped, nothing reported";
+}
+
+// While it carries the object the team's table must follow it: identify{object: the goal's
+// table id, position: the robot's position} when gripped and again where it drops it.
+TEST(Defuser, ReportsTheCarriedObjectByItsTableIdWhenGrippedAndWhereItDropsIt) {
+  DefuserParams params;
+  const GripRun run = grip_run(params, {.goal_at = {5.0, 2.0}, .true_at = {5.0, 2.0}});
+  ASSERT_EQ(run.outcome, Outcome::kAchieved) << run.reason;
+  ASSERT_EQ(run.events.size(), 2u);
+  using P = Defuser::Phase;
+  EXPECT_EQ(run.events[0].first, P::kCarry);
+  EXPECT_EQ(run.events[1].first, P::kBackoff);
+  for (const auto& [phase, e] : run.events) {
+    EXPECT_EQ(e.cls.value(), "identify");
+    ASSERT_TRUE(e.params.contains("object"));
+    EXPECT_EQ(std::get<std::string>(e.params.at("object")), "object-7");
+    ASSERT_TRUE(e.params.contains("position"));
+  }
+  const auto gripped_at = std::get<reorg::Point>(run.events[0].second.params.at("position"));
+  EXPECT_LT(std::hypot(gripped_at.x - 5.0, gripped_at.y - 2.0), 0.8) << "the robot, next to the object";
+  const auto dropped_at = std::get<reorg::Point>(run.events[1].second.params.at("position"));
+  EXPECT_LT(std::hypot(dropped_at.x + 4.0, dropped_at.y + 3.0), 1.5) << "in the safe zone";
 }
 
 TEST(MachineIdentifier, DoesNotSampleWhileAnotherRoleDrivesTheBase) {

@@ -230,10 +230,17 @@ void Bridge::Impl::reopen_payloads(TimePoint now) {
       last_can_error.clear();
       can_stream = std::move(*stream);
       can::PayloadBusConfig bc;
+      // A heartbeat lapse shorter than the grace (a starved moment under load) keeps the capability.
+      const auto grace = std::chrono::milliseconds{std::llround(d.can->heartbeat_grace_s * 1000.0)};
       if (d.can->trace_detector) {
-        bc.nodes.push_back({can::PayloadKind::kTraceDetector, can::NodeId{*d.can->trace_detector}});
+        bc.nodes.push_back(can::PayloadNodeConfig{.kind = can::PayloadKind::kTraceDetector,
+                                                  .id = can::NodeId{*d.can->trace_detector},
+                                                  .lapse_grace = grace});
       }
-      if (d.can->gripper) bc.nodes.push_back({can::PayloadKind::kGripper, can::NodeId{*d.can->gripper}});
+      if (d.can->gripper) {
+        bc.nodes.push_back(can::PayloadNodeConfig{
+            .kind = can::PayloadKind::kGripper, .id = can::NodeId{*d.can->gripper}, .lapse_grace = grace});
+      }
       auto b = can::PayloadBus::create(*can_stream, std::move(bc));
       if (!b) {
         log(fmt::format("CAN {}: {}", spec, b.error().message));
@@ -382,7 +389,7 @@ Result<void> Bridge::Impl::act(const bridge::TickOutput& out, TimePoint now) {
     wire::ObjectReportMessage m{wire::ObjectId{n.note.object},
                                 reorg::Point{n.note.position.x(), n.note.position.y()},
                                 class_of(n.note.status), 1.0, config.id, n.note.status == "uncertain"};
-    if (auto ok = link->report(m); !ok) log(fmt::format("object report: {}", ok.error().message));
+    if (auto ok = link->report(m, n.note.sigma_m); !ok) log(fmt::format("object report: {}", ok.error().message));
   }
   for (const bridge::Outgoing& o : outbox->due(now)) {
     wire::EventBody body = std::visit([](const auto& b) -> wire::EventBody { return b; }, o.body);

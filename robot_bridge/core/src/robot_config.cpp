@@ -32,7 +32,7 @@ constexpr std::array<std::string_view, 15> kNavigationKeys{
     "max_tries",     "stuck_after_s",  "blocked_after_s", "backoff_s",   "sensed_decay_s"};
 constexpr std::array<std::string_view, 3> kDeviceKeys{"base", "can", "camera"};
 constexpr std::array<std::string_view, 3> kBaseKeys{"serial", "baud", "tcp"};
-constexpr std::array<std::string_view, 3> kCanKeys{"interface", "trace_detector", "gripper"};
+constexpr std::array<std::string_view, 4> kCanKeys{"interface", "trace_detector", "gripper", "heartbeat_grace_s"};
 constexpr std::array<std::string_view, 2> kCameraKeys{"source", "mount"};
 constexpr std::array<std::string_view, 5> kHealthKeys{"stall_factor", "battery_low_v", "battery_empty_v",
                                                       "camera_min_score", "hysteresis"};
@@ -47,9 +47,9 @@ constexpr std::array<std::string_view, 14> kPatrollerKeys{
 constexpr std::array<std::string_view, 8> kIdentifierKeys{"standoff",       "samples",          "defuse_ppb",
                                                           "inert_ppb",      "min_confidence",   "sample_timeout_s",
                                                           "approach_timeout_s", "rate_hz"};
-constexpr std::array<std::string_view, 7> kDefuserKeys{"grip_distance",     "backoff_distance", "backoff_speed",
+constexpr std::array<std::string_view, 9> kDefuserKeys{"grip_distance",     "backoff_distance", "backoff_speed",
                                                        "gripper_timeout_s", "grip_attempts",    "approach_timeout_s",
-                                                       "rate_hz"};
+                                                       "rate_hz",           "approaches",       "face_tolerance"};
 constexpr std::array<std::string_view, 3> kDividerKeys{"areas", "team_wait_s", "rate_hz"};
 constexpr double kMaxRateHz = 1000.0;
 
@@ -190,6 +190,7 @@ void read_devices(Reader& r, const Val& v, Devices& devices) {
       }
       can.trace_detector = read_node_id(r, *cm, "trace_detector");
       can.gripper = read_node_id(r, *cm, "gripper");
+      read_number(r, *cm, "heartbeat_grace_s", can.heartbeat_grace_s, 0.0, 60.0, true);
       if (can.trace_detector && can.gripper && *can.trace_detector == *can.gripper) {
         r.error(cm->key("gripper")->mark, "the gripper has the trace detector's node id", "distinct node ids");
       }
@@ -280,6 +281,8 @@ void read_role(Reader& r, const std::string& name, const Val& v, RobotConfig& cf
     read_number(r, *m, "backoff_speed", p.backoff_speed, 0.0, 2.0);
     read_number(r, *m, "gripper_timeout_s", p.gripper_timeout_s, 0.0, 600.0);
     read_count(r, *m, "grip_attempts", p.grip_attempts, 1, 20);
+    read_count(r, *m, "approaches", p.approaches, 1, 20);
+    read_number(r, *m, "face_tolerance", p.face_tolerance, 0.0, 3.2);
     read_number(r, *m, "approach_timeout_s", p.approach_timeout_s, 0.0, 86400.0);
     cfg.defuser = p;
   } else if (name == kAreaDivider) {

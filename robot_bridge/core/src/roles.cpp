@@ -339,8 +339,18 @@ Result<void> Defuser::start(const reorg::Params& goal_params, TimePoint now) {
   base_time_s_ = 0.0;
   last_step_.reset();
   attempts_ = 0;
+  total_attempts_ = 0;
+  approaches_ = 1;
+  facing_ = false;
   enter(Phase::kApproach, now);
   return {};
+}
+
+void Defuser::update_position(const Perception& perception) {
+  // The team's table follows the object (later reports merged into it): its latest position.
+  for (const auto& k : perception.known_objects) {
+    if (k.id == object_ && std::isfinite(k.position.x()) && std::isfinite(k.position.y())) position_ = k.position;
+  }
 }
 
 void Defuser::enter(Phase p, TimePoint now) {
@@ -364,7 +374,7 @@ Actions Defuser::step(TimePoint now, const Perception& perception) {
   const Eigen::Vector2d pos = perception.pose.head<2>();
   const double in_phase = seconds_between(phase_since_, now);
   const GripperPhase g = perception.gripper;
-  if (g == GripperPhase::kFault && phase_ != Phase::kApproach && phase_ != Phase::kDone) {
+  if (g == GripperPhase::kFault && phase_ != Phase::kApproach && phase_ != Phase::kRetreat && phase_ != Phase::kDone) {
     return fail("gripper fault");
   }
   Actions a;
@@ -383,9 +393,29 @@ Actions Defuser::step(TimePoint now, const Perception& perception) {
       }
       if (!planned_) {
         planned_ = true;
+        facing_ = false;
+        update_position(perception);
         if (auto ok = nav_.go_to(pos, standoff_point(pos, position_, params_.grip_distance), now); !ok) {
           return fail(fmt::format("cannot reach object {}: {}", object_, ok.error().message));
         }
+      }
+      if (facing_) {
+        // At the grip point: the jaws are ahead of the robot, so it turns to face the object (a
+        // path that ends round an obstacle, or a re-approach, may leave it side-on).
+        const Eigen::Vector2d to = position_ - pos;
+        const double err = to.norm() < 1e-6 ? 0.0 : wrap_angle(std::atan2(to.y(), to.x()) - perception.pose.z());
+        if (std::abs(err) <= params_.face_tolerance) {
+          a.velocity = VelocityCommand{};
+          enter(Phase::kOpening, now);
+          return a;
+        }
+        const double w = std::clamp(params_.follower.heading_gain * err, -params_.follower.max_turn_rate,
+                                    params_.follower.max_turn_rate);
+        a.velocity = VelocityCommand{0.0, w};
+        if (base_time_s_ > params_.approach_timeout_s) {
+          return fail(fmt::format("did not reach object {} within {:.0f} s", object_, params_.approach_timeout_s));
+        }
+        return a;
       }
       NavStep s = nav_.step(now, perception);
       a.velocity = s.velocity;
@@ -397,7 +427,7 @@ Actions Defuser::step(TimePoint now, const Perception& perception) {
       }
       if (s.status == NavStatus::kArrived) {
         a.velocity = VelocityCommand{};
-        enter(Phase::kOpening, now);
+        facing_ = true;
       } else if (base_time_s_ > params_.approach_timeout_s) {
         return fail(fmt::format("did not reach object {} within {:.0f} s", object_, params_.approach_timeout_s));
       }
@@ -429,14 +459,41 @@ Actions Defuser::step(TimePoint now, const Perception& perception) {
         }
         enter(Phase::kCarry, now);
         base_time_s_ = 0.0;
-        a.notes.push_back({object_, position_, "gripped"});
+        // The object is on the robot now: the team's table follows it (a report naming the table's
+        // id is that object wherever it is), so no patroller reports it again as a new one.
+        a.events.push_back(object_event("identify", object_, pos));
+        a.notes.push_back({object_, pos, "gripped"});
       } else if (g == GripperPhase::kClosed || in_phase > params_.gripper_timeout_s) {
-        if (++attempts_ >= params_.grip_attempts) {
-          return fail(fmt::format("could not grip object {} ({} attempts)", object_, attempts_));
+        ++attempts_;
+        ++total_attempts_;
+        if (attempts_ < params_.grip_attempts) {
+          enter(Phase::kOpening, now);
+        } else if (approaches_ >= params_.approaches) {
+          return fail(fmt::format("could not grip object {} ({} attempts in {} approaches)", object_, total_attempts_,
+                                  approaches_));
+        } else {
+          // Missed here: back off and drive to the object's latest known position again.
+          a.log.push_back(fmt::format("missed object {} {} times at ({:.2f}, {:.2f}): backing off, approach {} of {}",
+                                      object_, attempts_, pos.x(), pos.y(), approaches_ + 1, params_.approaches));
+          backoff_from_ = pos;
+          enter(Phase::kRetreat, now);
         }
-        enter(Phase::kOpening, now);
       }
       return a;
+    case Phase::kRetreat: {
+      const double limit = std::max(1.0, 3.0 * params_.backoff_distance / std::max(params_.backoff_speed, 1e-3));
+      if ((pos - backoff_from_).norm() >= params_.backoff_distance || in_phase > limit || !perception.owns_base) {
+        // Backed off (or held by what is behind it: the approach plans from where it is).
+        a.velocity = VelocityCommand{};
+        ++approaches_;
+        attempts_ = 0;
+        planned_ = false;
+        enter(Phase::kApproach, now);
+        return a;
+      }
+      a.velocity = avoid(VelocityCommand{-params_.backoff_speed, 0.0}, perception.ranges, nav_.params()).command;
+      return a;
+    }
     case Phase::kCarry: {
       if (g != GripperPhase::kHolding && g != GripperPhase::kClosing) {
         return fail(fmt::format("object {} dropped while carrying", object_));
@@ -467,6 +524,7 @@ Actions Defuser::step(TimePoint now, const Perception& perception) {
       if (g == GripperPhase::kOpen) {
         backoff_from_ = pos;
         enter(Phase::kBackoff, now);
+        a.events.push_back(object_event("identify", object_, pos));   // dropped here, in the safe zone
         a.notes.push_back({object_, pos, "disposed"});
       } else if (in_phase > params_.gripper_timeout_s) {
         return fail("gripper did not release");

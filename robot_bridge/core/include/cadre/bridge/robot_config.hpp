@@ -58,6 +58,10 @@ struct CanDevice {
   std::string interface;                   // can0
   std::optional<std::uint8_t> trace_detector;  // CANopen node id, when the robot has one
   std::optional<std::uint8_t> gripper;
+  // How long a payload node's heartbeats may lapse (beyond 3 missed 100 ms periods) before its
+  // capability drops (can::PayloadNodeConfig::lapse_grace): a node really gone is lost after
+  // 0.3 s + this. [0, 60] s.
+  double heartbeat_grace_s = 2.0;
 };
 
 struct CameraDevice {
@@ -121,7 +125,12 @@ struct DefuserParams {
   double backoff_distance = 0.5;     // m reversed after releasing
   double backoff_speed = 0.15;       // m/s
   double gripper_timeout_s = 8.0;    // for each open / close
-  int grip_attempts = 2;
+  int grip_attempts = 2;             // closes per approach
+  // Approaches per goal: after grip_attempts missed closes the robot backs off backoff_distance
+  // and drives to the object's latest known position again (the objects topic's, else the
+  // goal's); after this many approaches the goal fails.
+  int approaches = 3;
+  double face_tolerance = 0.2;       // rad: at the grip point it turns to face the object to this
   double approach_timeout_s = 300.0;
 };
 

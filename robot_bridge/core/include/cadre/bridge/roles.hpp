@@ -25,10 +25,16 @@
 //     confidence >= min_confidence and concentration <= inert_ppb   -> (inert) achieved
 //     otherwise (also: faults, no reading within sample_timeout_s)  -> raise uncertain, achieved
 //   Not reaching the object within approach_timeout_s of base time -> failed.
-// Defuser (DefuseIED{object, position}): drives to grip_distance from the object, opens the
-//   gripper, closes it (holding = gripped; closed without an object = missed, retried up to
-//   grip_attempts), carries the object into the safe zone, opens, backs off backoff_distance,
-//   achieved. A gripper fault, a drop while carrying or a timeout -> failed.
+// Defuser (DefuseIED{object, position}): drives to grip_distance from the object, turns to face
+//   it (face_tolerance: the jaws are ahead of the robot), opens the gripper, closes it (holding =
+//   gripped; closed without an object = missed, closed again up to grip_attempts times). After
+//   grip_attempts misses it backs off backoff_distance and approaches again, planning afresh to
+//   the object's latest known position (the objects topic's entry for the goal's object id, which
+//   later reports refine; else the goal's), up to `approaches` approaches; then -> failed. Gripped,
+//   it raises identify{object, position: the robot's position} (the team's object table follows
+//   the carried object by its id: nothing re-reports it as new), carries it into the safe zone,
+//   opens, raises identify again where it dropped it, backs off backoff_distance, achieved. A
+//   gripper fault, a drop while carrying or a timeout -> failed.
 // AreaDivider (DivideArea{area}): splits the area into one vertical strip of equal area per
 //   capable patroller of the team (every capability of patroller_requires > 0), or `areas`
 //   strips when set, and raises patrol{area_id: A, B, ..., area} for each, then achieved.
@@ -132,16 +138,20 @@ class MachineIdentifier final : public RoleBehaviour {
 
 class Defuser final : public RoleBehaviour {
  public:
-  enum class Phase { kApproach, kOpening, kClosing, kCarry, kReleasing, kBackoff, kDone };
+  // kRetreat: backing off after grip_attempts missed closes, before the next approach.
+  enum class Phase { kApproach, kOpening, kClosing, kRetreat, kCarry, kReleasing, kBackoff, kDone };
   Defuser(DefuserParams params, SafeZone safe_zone, NavigationParams nav = {});
   [[nodiscard]] Result<void> start(const reorg::Params& goal_params, TimePoint now) override;
   [[nodiscard]] Actions step(TimePoint now, const Perception& perception) override;
   void stop(TimePoint now) override;
   [[nodiscard]] Phase phase() const { return phase_; }
+  [[nodiscard]] int approaches() const { return approaches_; }   // started so far (1 after start)
+  [[nodiscard]] const Eigen::Vector2d& target() const { return position_; }   // where it takes the object to be
 
  private:
   void enter(Phase p, TimePoint now);
   Actions fail(std::string why);
+  void update_position(const Perception& perception);
 
   DefuserParams params_;
   SafeZone safe_zone_;
@@ -154,7 +164,10 @@ class Defuser final : public RoleBehaviour {
   std::optional<TimePoint> last_step_;
   TimePoint phase_since_{};
   bool command_sent_ = false;
-  int attempts_ = 0;
+  int attempts_ = 0;         // closes in this approach
+  int total_attempts_ = 0;
+  int approaches_ = 1;
+  bool facing_ = false;      // arrived at the grip point, turning to face the object
   Eigen::Vector2d backoff_from_ = Eigen::Vector2d::Zero();
 };
 
