@@ -494,6 +494,10 @@ TEST(Defuser, TurnsToFaceTheObjectBeforeClosing) {
   ASSERT_FALSE(run.heading_error_at_close.empty());
   EXPECT_LE(run.heading_error_at_close.front(), params.face_tolerance + 0.05);
   EXPECT_EQ(run.poses_at_close.size(), 1u) << "gripped at the first close";
+  // The contrast: not turning (any heading accepted), the same arrival closes on nothing.
+  params.face_tolerance = std::numbers::pi;
+  const GripRun side_on = grip_run(params, {.goal_at = obj, .true_at = obj, .start = {obj.x() - 0.4, 0.0, std::numbers::pi / 2}});
+  EXPECT_EQ(side_on.outcome, Outcome::kFailed);
 }
 
 // sim11, 17 Dec: the DefuseIED goal named the first report's position, about 1 m from the IED;
@@ -510,6 +514,11 @@ TEST(Defuser, AfterMissedGripsReapproachesTheObjectsLatestKnownPosition) {
   EXPECT_NE(std::find(run.phases.begin(), run.phases.end(), P::kRetreat), run.phases.end());
   // Backed off from where it missed before the next approach.
   EXPECT_LT((run.object - Eigen::Vector2d{-4.0, -3.0}).norm(), 1.5) << "the object ends in the safe zone";
+  // The contrast: with one approach (the old rule) the same goal fails.
+  params.approaches = 1;
+  const GripRun once = grip_run(params, {.goal_at = {5.0, 2.0}, .true_at = {5.0, 3.0}, .table_after_miss = Eigen::Vector2d{5.0, 3.0}});
+  EXPECT_EQ(once.outcome, Outcome::kFailed);
+  EXPECT_NE(once.reason.find("could not grip object object-7"), std::string::npos) << once.reason;
 }
 
 TEST(Defuser, FailsOnlyAfterTheConfiguredNumberOfApproaches) {
@@ -521,7 +530,8 @@ TEST(Defuser, FailsOnlyAfterTheConfiguredNumberOfApproaches) {
   EXPECT_NE(run.reason.find("6 attempts in 3 approaches"), std::string::npos) << run.reason;
   EXPECT_EQ(run.approaches, 3);
   EXPECT_EQ(run.poses_at_close.size(), 6u);
-  // Each approach after a miss starts from a backed-off position: it re-plans, it does not re-close in place.
+  // Each new approach starts with a back-off from where it missed: two retreats for three approaches.
+  EXPECT_EQ(std::count(run.phases.begin(), run.phases.end(), Defuser::Phase::kRetreat), 2);
   EXPECT_TRUE(run.events.empty()) << "nothing gripped, nothing reported";
 }
 
