@@ -307,17 +307,22 @@ json summarize(Run& r) {
   for (const auto& e : r.entries) {
     std::smatch m;
     if (std::regex_search(e.text, m, report_re)) {
-      if (report_kind.emplace(m[1].str() + m[3].str(), m[5].matched ? "merged" : "new").second) ++received_from[m[2].str()];
+      // A report that names a table id ("names object-N: it is there now": the defuser saying where
+      // it holds or dropped the IED) is no duplicate of a sighting: counted apart.
+      const bool named = e.text.find(" names object-") != std::string::npos;
+      if (report_kind.emplace(m[1].str() + m[3].str(), named ? "named" : m[5].matched ? "merged" : "new").second) {
+        ++received_from[m[2].str()];
+      }
       if (m[4].matched && !r.object_born.contains(m[4].str())) r.object_born[m[4].str()] = r.sim_of(e.real_s);
     } else if (is_robot(r, e.source) && std::regex_search(e.text, m, event_re)) {
       if (raised_seen.emplace(e.source, m[1].str()).second) ++raised_by[e.source];
     }
   }
-  int merged = 0, fresh = 0, raised = 0;
-  for (const auto& [k, v] : report_kind) (v == "merged" ? merged : fresh)++;
+  int merged = 0, fresh = 0, named = 0, raised = 0;
+  for (const auto& [k, v] : report_kind) (v == "merged" ? merged : v == "named" ? named : fresh)++;
   for (const auto& [k, v] : raised_by) raised += v;
   s["reports"] = {{"raised", raised}, {"received", static_cast<int>(report_kind.size())}, {"new_objects", fresh},
-                  {"merged", merged}};
+                  {"merged", merged}, {"named", named}};
 
   // IdentifyObject goals per physical object (from the service's goals, matched to the world).
   json identify = json::object();
@@ -723,9 +728,11 @@ std::string summary_text(const json& s) {
                        s["all_disposed"]["real_s_after_team_start"].get<double>());
   }
   out += fmt::format("inert objects identified:  {} / {}\n", s["inert"]["identified"].get<int>(), s["inert"]["present"].get<int>());
-  out += fmt::format("object reports:            {} raised by the patrollers, {} received: {} new objects, {} duplicates merged\n",
+  out += fmt::format("object reports:            {} raised by the robots, {} received: {} new objects, {} duplicates merged, "
+                     "{} by a carrier naming its object\n",
                      s["reports"]["raised"].get<int>(), s["reports"]["received"].get<int>(),
-                     s["reports"]["new_objects"].get<int>(), s["reports"]["merged"].get<int>());
+                     s["reports"]["new_objects"].get<int>(), s["reports"]["merged"].get<int>(),
+                     s["reports"].value("named", 0));
   if (s["identify_goals"]["known"].get<bool>()) {
     std::string per;
     for (const auto& [id, n] : s["identify_goals"]["per_object"].items()) per += fmt::format("{}{} {}", per.empty() ? "" : ", ", id, n.get<int>());
