@@ -57,11 +57,16 @@ Options:
   --flat-pct P, --flat-mb M
                       "flat" (defaults 10 and 8): nothing grows by more than max(P % of the
                       earlier value, M MiB) from minute N = --warm-min on, judged on
-                      (P) the largest RSS and the largest journal size of each replica in
-                      the first N minutes after minute N vs in the last N minutes, and
-                      (L) the RSS of each replica process that lived N minutes or more
-                      after its first 2 minutes (a restarted replica catches up first):
-                      2 minutes in vs its last sample. The samples at minute N and at the
+                      (P) the largest journal size of each replica in the first N minutes
+                      after minute N vs in the last N minutes,
+                      (R) the largest RSS of the replicas in each role (leader, follower: a
+                      leader holds its writers' history, about 10 MiB more) in those two
+                      windows, each process from 2 minutes after its start (a restarted
+                      replica catches up first), and
+                      (L) the RSS of each replica process in each role it held for N minutes
+                      or more from 2 minutes in: its first vs its last sample in that role.
+                      Each replica's largest RSS in the two windows is printed, not judged
+                      (it mixes roles). The samples at minute N and at the
                       end are printed (RSS, journal, growth) but not judged on their own:
                       a replica that a kill restarted just before one of them starts low
                       and climbs back, so they compare processes of different ages.
@@ -133,8 +138,10 @@ summarize() {
              END { if (n) { printf "  kill -> next leader logged: min %d ms, median %d ms, max %d ms (%d kills)", v[1], v[int((n + 1) / 2)], v[n], n }
                    if (miss) printf "; %d kills without a new leader", miss; if (n || miss) print "" }' "$dir/kills.csv"
     echo "flat: a growth <= max(${flat_pct} % of the earlier value, ${flat_mb} MiB) from minute $warm_min on. Judged on"
-    echo "  (P) the largest value in the first vs the last $warm_min minutes after minute $warm_min (RSS, journal), and"
-    echo "  (L) RSS of each replica process that lived >= $warm_min min after its first 2 min (catch-up): 2 min in vs its last sample."
+    echo "  (P) each replica's journal: the largest value in the first vs the last $warm_min minutes after minute $warm_min,"
+    echo "  (R) RSS per role (a leader holds its writers' history): the largest in those two windows, each process from 2 min in (catch-up),"
+    echo "  (L) RSS of each replica process in each role held >= $warm_min min from 2 min in: first vs last sample in that role."
+    echo "  Each replica's largest RSS in the two windows is printed (P RSS), not judged: it mixes leader and follower samples."
     echo "  The single samples at minute $warm_min and at the end are printed, not judged: a replica a kill restarted"
     echo "  just before either sample starts low and climbs back, so they compare processes of different ages."
     awk -F, -v warm="$warm_s" -v total="$total_s" -v win="$win" -v pct="$flat_pct" -v mb="$flat_mb" '
@@ -157,6 +164,14 @@ summarize() {
                 if (!(k in first_t)) { first_t[k] = t; procs[++np] = k }
                 if (t - first_t[k] >= 120 && !(k in base)) { base[k] = rss; base_t[k] = t }
                 last[k] = rss; last_t[k] = t
+                if (t - first_t[k] >= 120) {
+                    role = $7
+                    if (t >= warm && t <= warm + win && rss > ra[role]) ra[role] = rss
+                    if (t >= total - win && rss > rb[role]) rb[role] = rss
+                    kr = k " " role
+                    if (!(kr in rbase)) { rbase[kr] = rss; rbase_t[kr] = t; rprocs[++nr] = kr }
+                    rlast[kr] = rss; rlast_t[kr] = t
+                }
                 if ((k in prev_rss) && prev_t[k] - first_t[k] >= 120) { d = rss - prev_rss[k]; dt = t - prev_t[k]
                                      if ($7 == "leader") { lead_d += d; lead_t += dt } else { fol_d += d; fol_t += dt } }
                 prev_rss[k] = rss; prev_t[k] = t
@@ -164,7 +179,7 @@ summarize() {
             prev_pid[r] = p
         }
         END {
-            printf "  %-3s %-28s %-30s %-8s %s\n", "", "RSS MiB t=" warm "s -> end", "journal MiB t=" warm "s -> end", "restarts", "(P) peak RSS; peak journal, first/last " win "s"
+            printf "  %-3s %-28s %-30s %-8s %s\n", "", "RSS MiB t=" warm "s -> end", "journal MiB t=" warm "s -> end", "restarts", "peak RSS (not judged); (P) peak journal, first/last " win "s"
             bad = 0
             for (r in rows) { # insertion sort by name (mawk has no asort)
                 for (i = ++n; i > 1 && names[i - 1] > r; i--) names[i] = names[i - 1]
@@ -173,22 +188,31 @@ summarize() {
             for (i = 1; i <= n; i++) {
                 r = names[i]
                 prv = verdict(a_rss[r], b_rss[r]); pjv = verdict(a_j[r], b_j[r])
-                if (prv != "ok" || pjv != "ok") bad = 1
+                if (pjv != "ok") bad = 1
+                if (prv != "ok") prv = "(mixed roles)"
                 printf "  %-3s %6.1f -> %6.1f (%+6.1f)       %7.1f -> %7.1f (%+7.1f)      %-8d %.1f/%.1f %s; %.1f/%.1f %s\n", r,
                     w_rss[r] / 1048576, e_rss[r] / 1048576, (e_rss[r] - w_rss[r]) / 1048576,
                     w_j[r] / 1048576, e_j[r] / 1048576, (e_j[r] - w_j[r]) / 1048576, restarts[r] + 0,
                     a_rss[r] / 1048576, b_rss[r] / 1048576, prv, a_j[r] / 1048576, b_j[r] / 1048576, pjv
             }
-            long = 0
-            for (i = 1; i <= np; i++) {
-                k = procs[i]
-                if (!(k in base) || last_t[k] - base_t[k] < win) continue
-                long++
-                v = verdict(base[k], last[k]); if (v != "ok") bad = 1
-                printf "  (L) %-9s t=%.0f..%.0f s: RSS %.1f MiB 2 min in -> %.1f MiB (%+.1f, %+.2f MiB/min) %s\n", k, first_t[k], last_t[k],
-                    base[k] / 1048576, last[k] / 1048576, (last[k] - base[k]) / 1048576, (last[k] - base[k]) / 1048576 / ((last_t[k] - base_t[k]) / 60), v
+            split("leader follower", roles, " ")
+            for (i = 1; i <= 2; i++) {
+                role = roles[i]
+                if (!(role in ra) || !(role in rb)) { printf "  (R) %-8s not in both windows\n", role; continue }
+                v = verdict(ra[role], rb[role]); if (v != "ok") bad = 1
+                printf "  (R) %-8s peak RSS %.1f MiB in t=%d..%d s -> %.1f MiB in the last %d s (%+.1f) %s\n", role,
+                    ra[role] / 1048576, warm, warm + win, rb[role] / 1048576, win, (rb[role] - ra[role]) / 1048576, v
             }
-            if (!long) print "  (L) no replica process lived long enough"
+            long = 0
+            for (i = 1; i <= nr; i++) {
+                kr = rprocs[i]
+                if (rlast_t[kr] - rbase_t[kr] < win) continue
+                long++
+                v = verdict(rbase[kr], rlast[kr]); if (v != "ok") bad = 1
+                printf "  (L) %-18s t=%.0f..%.0f s: RSS %.1f -> %.1f MiB (%+.1f, %+.2f MiB/min) %s\n", kr, rbase_t[kr], rlast_t[kr],
+                    rbase[kr] / 1048576, rlast[kr] / 1048576, (rlast[kr] - rbase[kr]) / 1048576, (rlast[kr] - rbase[kr]) / 1048576 / ((rlast_t[kr] - rbase_t[kr]) / 60), v
+            }
+            if (!long) print "  (L) no replica process held a role long enough"
             if (lead_t + fol_t > 0)
                 printf "  RSS changes between samples of every replica process past its first 2 min: %+.1f MiB in %.1f min as leader (%+.2f MiB/min), %+.1f MiB in %.1f min as follower (%+.2f MiB/min)\n",
                     lead_d / 1048576, lead_t / 60, lead_t ? lead_d / 1048576 / (lead_t / 60) : 0, fol_d / 1048576, fol_t / 60, fol_t ? fol_d / 1048576 / (fol_t / 60) : 0
