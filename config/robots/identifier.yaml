@@ -11,7 +11,7 @@ roles:
   MachineIdentifier:
     rate_hz: 5
     max_speed: 0.3
-    standoff: 0.6                        # where the trace sample is taken
+    standoff: 0.45                       # where the trace sample is taken (m from the object: as close as it stands)
     samples: 3
     defuse_ppb: 400                      # mean at or above, confidently: an IED
     inert_ppb: 50                        # mean at or below, confidently: inert

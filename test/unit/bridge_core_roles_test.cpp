@@ -200,7 +200,8 @@ struct Decision {
   std::string note;
 };
 
-// The robot stands at the object; readings arrive 200 ms after each request.
+// The robot stands at the object; readings arrive 200 ms after each request, the list over again
+// when it runs out (an inert verdict samples a second side: IdentifierParams::inert_sides).
 Decision identify_with(const std::vector<TraceSample>& readings, IdentifierParams params = {}) {
   MachineIdentifier m{params};
   const Eigen::Vector2d obj{3.0, 0.0};
@@ -212,8 +213,8 @@ Decision identify_with(const std::vector<TraceSample>& readings, IdentifierParam
   std::optional<TimePoint> requested;
   for (int i = 0; i < 1000; ++i) {
     const TimePoint now = kT0 + i * 100ms;
-    if (requested && now - *requested >= 200ms && next < readings.size()) {
-      per.trace = readings[next++];
+    if (requested && now - *requested >= 200ms && !readings.empty()) {
+      per.trace = readings[next++ % readings.size()];
       per.trace->stamp = now;
       requested.reset();
     }
@@ -248,6 +249,53 @@ TEST(MachineIdentifier, ConfidentLowConcentrationIsInertAndRaisesNothing) {
   EXPECT_EQ(d.outcome, Outcome::kAchieved);
   EXPECT_TRUE(d.events.empty());
   EXPECT_EQ(d.note, "inert");
+}
+
+// A report a few decimetres off can leave the first side out of the detector's reach: background
+// there is no verdict until the opposite side has been sampled too.
+TEST(MachineIdentifier, BackgroundOnOneSideIsNotInertUntilTheOtherSideIsSampled) {
+  const std::vector<TraceSample> first_side_misses{reading(2, 0.95), reading(2, 0.95), reading(2, 0.95),
+                                                   reading(600, 0.9), reading(650, 0.9), reading(640, 0.9)};
+  auto d = identify_with(first_side_misses);
+  EXPECT_EQ(d.outcome, Outcome::kAchieved);
+  EXPECT_EQ(d.events, std::vector<std::string>{"defuse"});
+  EXPECT_EQ(d.note, "ied");
+  IdentifierParams one_side;
+  one_side.inert_sides = 1;  // the old rule: the same readings call the IED inert
+  EXPECT_EQ(identify_with(first_side_misses, one_side).note, "inert");
+}
+
+TEST(MachineIdentifier, TheSecondSideIsOppositeTheFirst) {
+  IdentifierParams params;
+  MachineIdentifier m{params};
+  const Eigen::Vector2d obj{3.0, 0.0};
+  ASSERT_TRUE(m.start(object_params("o1", obj), kT0).has_value());
+  Perception per;
+  per.pose = {3.0 - params.standoff, 0.0, 0.0};   // the first side: west of it
+  std::optional<TimePoint> requested;
+  bool second = false;
+  TimePoint now = kT0;
+  for (int i = 0; i < 2000 && !second; ++i, now += 100ms) {
+    if (requested && now - *requested >= 200ms) {
+      per.trace = reading(2, 0.95);
+      per.trace->stamp = now;
+      requested.reset();
+    }
+    Actions a = m.step(now, per);
+    ASSERT_EQ(a.outcome, Outcome::kRunning) << a.reason;
+    if (a.request_trace) requested = now;
+    for (const auto& l : a.log) second = second || l.find("sampling side 2 of 2") != std::string::npos;
+    drive(per.pose, a.velocity, 0.1);
+  }
+  ASSERT_TRUE(second);
+  // It then drives to the east side before it samples again.
+  for (int i = 0; i < 3000 && m.phase() == MachineIdentifier::Phase::kApproach; ++i, now += 100ms) {
+    Actions a = m.step(now, per);
+    drive(per.pose, a.velocity, 0.1);
+  }
+  EXPECT_EQ(m.phase(), MachineIdentifier::Phase::kSampling);
+  EXPECT_GT(per.pose.x(), obj.x()) << "sampled at x " << per.pose.x();
+  EXPECT_NEAR((per.pose.head<2>() - obj).norm(), params.standoff, params.follower.goal_tolerance + 0.05);
 }
 
 TEST(MachineIdentifier, BetweenTheThresholdsIsUncertain) {

@@ -44,9 +44,9 @@ constexpr std::array<std::string_view, 14> kPatrollerKeys{
     "sweep_width",  "dedupe_radius", "min_confidence", "max_range",    "only_in_area",   "repeat",
     "rate_hz",      "confirm_frames", "confirm_hits",  "confirm_gate", "obstacle_margin", "sweep_along_longer_side",
     "boundary_walk", "teammate_margin"};
-constexpr std::array<std::string_view, 8> kIdentifierKeys{"standoff",       "samples",          "defuse_ppb",
+constexpr std::array<std::string_view, 9> kIdentifierKeys{"standoff",       "samples",          "defuse_ppb",
                                                           "inert_ppb",      "min_confidence",   "sample_timeout_s",
-                                                          "approach_timeout_s", "rate_hz"};
+                                                          "approach_timeout_s", "rate_hz", "inert_sides"};
 constexpr std::array<std::string_view, 9> kDefuserKeys{"grip_distance",     "backoff_distance", "backoff_speed",
                                                        "gripper_timeout_s", "grip_attempts",    "approach_timeout_s",
                                                        "rate_hz",           "approaches",       "face_tolerance"};
@@ -261,6 +261,7 @@ void read_role(Reader& r, const std::string& name, const Val& v, RobotConfig& cf
     read_follower(r, *m, p.follower);
     read_number(r, *m, "standoff", p.standoff, 0.0, 10.0, true);
     read_count(r, *m, "samples", p.samples, 1, 100);
+    read_count(r, *m, "inert_sides", p.inert_sides, 1, 8);
     read_number(r, *m, "defuse_ppb", p.defuse_ppb, 0.0, 65535.0);
     read_number(r, *m, "inert_ppb", p.inert_ppb, 0.0, 65535.0, true);
     read_number(r, *m, "min_confidence", p.min_confidence, 0.0, 1.0, true);

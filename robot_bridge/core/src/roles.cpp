@@ -205,6 +205,8 @@ Result<void> MachineIdentifier::start(const reorg::Params& goal_params, TimePoin
   position_ = *at;
   phase_ = Phase::kApproach;
   planned_ = false;
+  side_ = 0;
+  side_at_.reset();
   base_time_s_ = 0.0;
   last_step_.reset();
   last_sample_stamp_.reset();
@@ -216,11 +218,27 @@ Result<void> MachineIdentifier::start(const reorg::Params& goal_params, TimePoin
 Actions MachineIdentifier::decide(const std::string& why) {
   Actions a;
   a.velocity = VelocityCommand{};
-  a.outcome = Outcome::kAchieved;
-  phase_ = Phase::kDone;
   const double ppb = good_ > 0 ? sum_ppb_ / good_ : 0.0;
   const double confidence = good_ > 0 ? sum_confidence_ / good_ : 0.0;
   const bool confident = good_ > 0 && confidence >= params_.min_confidence;
+  if (confident && ppb <= params_.inert_ppb && side_ + 1 < params_.inert_sides) {
+    // Background here: sample the opposite side too before calling it inert.
+    ++side_;
+    const Eigen::Vector2d away = position_ - sampled_at_;
+    const Eigen::Vector2d dir = away.norm() > 1e-6 ? Eigen::Vector2d{away.normalized()} : Eigen::Vector2d{1.0, 0.0};
+    side_at_ = position_ + dir * params_.standoff;
+    a.log.push_back(fmt::format("object {}: background ({:.0f} ppb) at ({:.2f}, {:.2f}); sampling side {} of {} at ({:.2f}, {:.2f})",
+                                object_, ppb, sampled_at_.x(), sampled_at_.y(), side_ + 1, params_.inert_sides,
+                                side_at_->x(), side_at_->y()));
+    phase_ = Phase::kApproach;
+    planned_ = false;
+    last_sample_stamp_.reset();
+    good_ = faults_ = 0;
+    sum_ppb_ = sum_confidence_ = 0.0;
+    return a;
+  }
+  a.outcome = Outcome::kAchieved;
+  phase_ = Phase::kDone;
   if (confident && ppb >= params_.defuse_ppb) {
     a.events.push_back(object_event("defuse", object_, position_));
     a.notes.push_back({object_, position_, "ied"});
@@ -260,7 +278,8 @@ Actions MachineIdentifier::step(TimePoint now, const Perception& perception) {
     }
     if (!planned_) {
       planned_ = true;
-      if (auto ok = nav_.go_to(pos, standoff_point(pos, position_, params_.standoff), now); !ok) {
+      const Eigen::Vector2d at = side_at_ ? *side_at_ : standoff_point(pos, position_, params_.standoff);
+      if (auto ok = nav_.go_to(pos, at, now); !ok) {
         a.velocity = VelocityCommand{};
         a.outcome = Outcome::kFailed;
         a.reason = fmt::format("cannot reach object {}: {}", object_, ok.error().message);
@@ -278,9 +297,12 @@ Actions MachineIdentifier::step(TimePoint now, const Perception& perception) {
       phase_ = Phase::kDone;
       return a;
     }
-    const bool close = (pos - position_).norm() <= params_.standoff + params_.follower.goal_tolerance;
+    // The first side: anywhere this close to the object; another side: at its own point.
+    const bool close = side_at_ ? (pos - *side_at_).norm() <= params_.follower.goal_tolerance
+                                : (pos - position_).norm() <= params_.standoff + params_.follower.goal_tolerance;
     if (s.status == NavStatus::kArrived || close) {
       phase_ = Phase::kSampling;
+      sampled_at_ = pos;
       sampling_since_ = now;
       a.velocity = VelocityCommand{};
       a.request_trace = true;

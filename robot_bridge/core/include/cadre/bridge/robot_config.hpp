@@ -109,8 +109,16 @@ struct PatrollerParams {
 struct IdentifierParams {
   double rate_hz = 5.0;
   FollowerParams follower;
-  double standoff = 0.6;             // m from the object where the sample is taken
+  // m from the object where the sample is taken. With the arrival tolerance (0.25) and a report
+  // 0.2-0.3 m off, 0.6 put the detector up to 1.1 m from the IED, past cadre-sim's 1 m trace reach
+  // (the lab mission of 2026-12-17 18:16 called both IEDs inert): 0.45 is a P3-AT's half-length
+  // (0.30) plus an object's half-size (0.15), as close as it can stand.
+  double standoff = 0.45;
   int samples = 3;                   // readings averaged
+  // An inert verdict needs background readings from this many sides of the object (the next one
+  // opposite the last): a report off by a few decimetres can leave one side out of the
+  // detector's reach, and an IED called inert is never disposed.
+  int inert_sides = 2;
   double defuse_ppb = 400.0;         // mean concentration at or above (and confident): an IED -> defuse
   double inert_ppb = 50.0;           // mean concentration at or below (and confident): inert -> achieved
   double min_confidence = 0.6;       // mean confidence (0..1) needed for either decision

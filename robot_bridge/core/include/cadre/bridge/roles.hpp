@@ -126,6 +126,9 @@ class MachineIdentifier final : public RoleBehaviour {
   Phase phase_ = Phase::kApproach;
   Navigator nav_;
   bool planned_ = false;   // nav_ has the current phase's goal
+  int side_ = 0;                            // sides sampled so far with a background verdict
+  std::optional<Eigen::Vector2d> side_at_;  // where the next side's sample is taken (none: the first)
+  Eigen::Vector2d sampled_at_ = Eigen::Vector2d::Zero();
   double base_time_s_ = 0.0;
   std::optional<TimePoint> last_step_;
   TimePoint sampling_since_{};
