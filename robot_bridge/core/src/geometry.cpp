@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include <Eigen/Geometry>
+
 #include "cadre/common/error.hpp"
 
 namespace cadre::bridge {
@@ -275,19 +277,21 @@ Path sweep_path(const Polygon& p, std::size_t lines, bool boundary_first, bool f
   return path;
 }
 
+// The polygon's bounding box (p not empty).
+Eigen::AlignedBox2d bounds(const Polygon& p) {
+  Eigen::AlignedBox2d box{p.front()};
+  for (const auto& q : p) box.extend(q);
+  return box;
+}
+
 // Every point of the polygon within `reach` of the path, checked on samples: the grid's nodes
 // inside the polygon and the boundary, both every `step`, each within reach - step * (sqrt 2 + 1/2)
 // (so that every point between the samples is within reach too; see the header).
 bool covers(const Polygon& p, const Path& path, double reach, double step) {
   const double need = reach - step * (std::numbers::sqrt2 + 0.5);
   if (need <= 0.0) return false;
-  double xmin = p.front().x(), xmax = xmin, ymin = p.front().y(), ymax = ymin;
-  for (const auto& q : p) {
-    xmin = std::min(xmin, q.x());
-    xmax = std::max(xmax, q.x());
-    ymin = std::min(ymin, q.y());
-    ymax = std::max(ymax, q.y());
-  }
+  const Eigen::AlignedBox2d box = bounds(p);
+  const double xmin = box.min().x(), xmax = box.max().x(), ymin = box.min().y(), ymax = box.max().y();
   for (double x = xmin; x <= xmax + step; x += step) {
     for (double y = ymin; y <= ymax + step; y += step) {
       const Eigen::Vector2d q{x, y};
@@ -316,13 +320,8 @@ Path coverage_path(const Polygon& p, double sweep_width) { return coverage_path(
 Path coverage_path(const Polygon& p, double sweep_width, const CoverageOptions& options) {
   CADRE_EXPECTS(sweep_width > 0.0);
   if (p.size() < 3 || area(p) < kEps) return {};
-  double xmin = p.front().x(), xmax = xmin, ymin = p.front().y(), ymax = ymin;
-  for (const auto& q : p) {
-    xmin = std::min(xmin, q.x());
-    xmax = std::max(xmax, q.x());
-    ymin = std::min(ymin, q.y());
-    ymax = std::max(ymax, q.y());
-  }
+  const Eigen::AlignedBox2d box = bounds(p);
+  const double xmin = box.min().x(), xmax = box.max().x(), ymin = box.min().y(), ymax = box.max().y();
   // Lines along y (the polygon turned by -90 degrees, swept along x, turned back) when it is taller
   // than wide: fewer, longer lines, fewer turns.
   const bool turn = options.along_longer_side && (ymax - ymin) > (xmax - xmin);
