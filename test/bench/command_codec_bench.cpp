@@ -12,25 +12,12 @@
 #include <fmt/format.h>
 
 #include "cadre/reorg/replicated.hpp"
+#include "cycle_command.hpp"
 
 namespace cadre::reorg {
 namespace {
 
-Command cycle_command(std::size_t n) {
-  Command c{7, 1'797'000'000'000, {}};
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i % 2 == 0) {
-      Params p;
-      p.emplace("area", Value{Polygon{{{0.0, 0.0}, {10.0, 0.0}, {10.0, 10.0}, {0.0, 10.0}}}});
-      p.emplace("name", Value{fmt::format("P{:05}", i)});
-      c.inputs.push_back(Envelope{"bridge/load-laptop", i + 1, AppEvent{EventClassId{"patrol"}, std::move(p), GoalId{3}},
-                                  1'797'000'000'123});
-    } else {
-      c.inputs.push_back(Envelope{"bridge/load-patrollers", i + 1, GoalAchieved{GoalId{1000 + i}}, 1'797'000'000'456});
-    }
-  }
-  return c;
-}
+using bench::cycle_command;
 
 void BM_EncodeCommand(benchmark::State& state) {
   const Command c = cycle_command(static_cast<std::size_t>(state.range(0)));
